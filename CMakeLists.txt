@@ -17,7 +17,9 @@ option(REVREPLAY_BENCH "Build Google Benchmark targets" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
 if(CMAKE_BUILD_TYPE STREQUAL "Release")
-  add_compile_options(-O3 -fopenmp-simd)
+  # -fno-trapping-math lets GCC if-convert comparisons, so the model's exp loops vectorise; it
+  # does not change any result (no reassociation, no fast-math).
+  add_compile_options(-O3 -fopenmp-simd -fno-trapping-math)
   if(REVREPLAY_NATIVE)
     add_compile_options(-march=native)
   endif()

@@ -7,7 +7,6 @@
 // Every SUNDIALS call is checked; a failed step names the flag, the time and the components
 // with the largest weighted local error.
 #include <cvode/cvode.h>
-#include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_spgmr.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
@@ -35,6 +34,12 @@ Stats& Stats::operator+=(const Stats& o) {
   preconditioner_setups += o.preconditioner_setups;
   root_evals += o.root_evals;
   resets += o.resets;
+  entries += o.entries;
+  psi_events += o.psi_events;
+  clip_events += o.clip_events;
+  closed_form_clips += o.closed_form_clips;
+  state_seconds += o.state_seconds;
+  seconds += o.seconds;
   return *this;
 }
 
@@ -57,13 +62,13 @@ class Cvode final : public Integrator {
  public:
   Cvode(System& sys, const Options& opt) : sys_(sys), opt_(opt), n_(sys.size()) {
     check(SUNContext_Create(nullptr, &ctx_), "SUNContext_Create");
-    y_ = N_VNew_Serial(n_, ctx_);
-    if (!y_) throw NumericalError("N_VNew_Serial failed");
-    install_fast_ops(y_);  // before anything clones y_
-    out_.assign(n_, 0.0);
-    yout_ = N_VMake_Serial(n_, out_.data(), ctx_);
-    if (!yout_) throw NumericalError("N_VMake_Serial failed");
-    install_fast_ops(yout_);
+    shared_.cap = std::max(sys.capacity(), n_);
+    shared_.n = n_;
+    shared_.norm_n = double(n_);
+    y_ = new_resizable_vector(ctx_, &shared_);
+    if (!y_) throw NumericalError("cannot allocate the CVODE state vector");
+    yout_ = N_VClone(y_);
+    if (!yout_) throw NumericalError("cannot allocate the CVODE output vector");
     found_.assign(std::max(sys_.n_roots(), 0), 0);
   }
 
@@ -83,8 +88,14 @@ class Cvode final : public Integrator {
   std::string name() const override { return opt_.method == model::Method::adams ? "cvode-adams" : "cvode-bdf"; }
 
   void reset(double t0, const double* y0) override {
-    std::copy(y0, y0 + n_, NV_DATA_S(y_));
-    std::copy(y0, y0 + n_, out_.begin());
+    // The system may have changed its size since the last restart (an active set): every
+    // vector CVODE holds shares this length.
+    n_ = sys_.size();
+    if (n_ > shared_.cap) throw NumericalError("CVODE: state larger than the system's capacity");
+    shared_.n = n_;
+    shared_.norm_n = sys_.norm_size();
+    std::copy(y0, y0 + n_, vector_data(y_));
+    std::copy(y0, y0 + n_, vector_data(yout_));
     t_ = t0;
     if (!mem_) {
       setup(t0);
@@ -117,7 +128,7 @@ class Cvode final : public Integrator {
   }
 
   double t() const override { return t_; }
-  const double* y() const override { return out_.data(); }
+  const double* y() const override { return vector_data(yout_); }
   const std::vector<int>& roots_found() const override { return found_; }
 
   Stats stats() const override {
@@ -131,7 +142,7 @@ class Cvode final : public Integrator {
   static int rhs_tramp(sunrealtype t, N_Vector y, N_Vector ydot, void* ud) {
     auto* self = static_cast<Cvode*>(ud);
     try {
-      self->sys_.rhs(t, NV_DATA_S(y), NV_DATA_S(ydot));
+      self->sys_.rhs(t, vector_data(y), vector_data(ydot));
       return 0;
     } catch (...) {
       self->pending_ = std::current_exception();
@@ -142,7 +153,7 @@ class Cvode final : public Integrator {
   static int root_tramp(sunrealtype t, N_Vector y, sunrealtype* g, void* ud) {
     auto* self = static_cast<Cvode*>(ud);
     try {
-      self->sys_.roots(t, NV_DATA_S(y), g);
+      self->sys_.roots(t, vector_data(y), g);
       return 0;
     } catch (...) {
       self->pending_ = std::current_exception();
@@ -153,8 +164,8 @@ class Cvode final : public Integrator {
   static int psetup(sunrealtype t, N_Vector y, N_Vector, sunbooleantype, sunbooleantype* jcur,
                     sunrealtype gamma, void* ud) {
     auto* self = static_cast<Cvode*>(ud);
-    double* p = NV_DATA_S(self->pinv_);
-    self->sys_.jacobian_diagonal(t, NV_DATA_S(y), p);
+    double* p = vector_data(self->pinv_);
+    self->sys_.jacobian_diagonal(t, vector_data(y), p);
     for (int i = 0; i < self->n_; ++i) {
       const double d = 1.0 - gamma * p[i];
       p[i] = d != 0.0 ? 1.0 / d : 1.0;
@@ -242,8 +253,8 @@ class Cvode final : public Integrator {
     // The components with the largest weighted local error estimates.
     N_Vector ele = N_VClone(y_), ewt = N_VClone(y_);
     if (CVodeGetEstLocalErrors(mem_, ele) == CV_SUCCESS && CVodeGetErrWeights(mem_, ewt) == CV_SUCCESS) {
-      const double* e = NV_DATA_S(ele);
-      const double* w = NV_DATA_S(ewt);
+      const double* e = vector_data(ele);
+      const double* w = vector_data(ewt);
       std::vector<int> idx(n_);
       std::iota(idx.begin(), idx.end(), 0);
       auto key = [&](int i) { return std::isfinite(e[i] * w[i]) ? std::fabs(e[i] * w[i]) : 1e300; };
@@ -267,7 +278,7 @@ class Cvode final : public Integrator {
   void* mem_ = nullptr;
   SUNNonlinearSolver nls_ = nullptr;
   SUNLinearSolver ls_ = nullptr;
-  std::vector<double> out_;
+  SharedLength shared_;
   std::vector<int> found_;
   double t_ = 0;
   Stats done_;

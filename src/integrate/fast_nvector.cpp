@@ -4,12 +4,20 @@
 
 #include <algorithm>
 #include <cmath>
+#include <new>
 
 namespace revreplay::integrate {
 namespace {
 
-inline sunrealtype* D(N_Vector v) { return NV_DATA_S(v); }
-inline sunindextype N(N_Vector v) { return NV_LENGTH_S(v); }
+struct Content {
+  sunrealtype* data = nullptr;
+  bool own = false;
+  SharedLength* shared = nullptr;
+};
+
+inline Content* C(N_Vector v) { return static_cast<Content*>(v->content); }
+inline sunrealtype* D(N_Vector v) { return C(v)->data; }
+inline sunindextype N(N_Vector v) { return C(v)->shared->n; }
 
 void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z) {
   const sunrealtype* xd = D(x);
@@ -119,9 +127,9 @@ sunrealtype wsqrsum_mask(N_Vector x, N_Vector w, N_Vector id) {
   });
 }
 
-sunrealtype wrms_norm(N_Vector x, N_Vector w) { return std::sqrt(wsqrsum(x, w) / N(x)); }
+sunrealtype wrms_norm(N_Vector x, N_Vector w) { return std::sqrt(wsqrsum(x, w) / C(x)->shared->norm_n); }
 sunrealtype wrms_norm_mask(N_Vector x, N_Vector w, N_Vector id) {
-  return std::sqrt(wsqrsum_mask(x, w, id) / N(x));
+  return std::sqrt(wsqrsum_mask(x, w, id) / C(x)->shared->norm_n);
 }
 sunrealtype wl2_norm(N_Vector x, N_Vector w) { return std::sqrt(wsqrsum(x, w)); }
 
@@ -282,10 +290,73 @@ int linear_combination_vector_array(int nvec, int nsum, sunrealtype* c, N_Vector
   return 0;
 }
 
-}  // namespace
+// ---- constructors and utilities
+N_Vector_ID get_id(N_Vector) { return SUNDIALS_NVEC_CUSTOM; }
 
-void install_fast_ops(N_Vector v) {
+void destroy(N_Vector v) {
+  if (!v) return;
+  if (Content* c = C(v)) {
+    if (c->own) delete[] c->data;
+    delete c;
+  }
+  v->content = nullptr;
+  N_VFreeEmpty(v);
+}
+
+N_Vector clone_empty(N_Vector v) {
+  N_Vector w = N_VNewEmpty(v->sunctx);
+  if (!w) return nullptr;
+  if (N_VCopyOps(v, w) != 0) {
+    N_VFreeEmpty(w);
+    return nullptr;
+  }
+  w->content = new (std::nothrow) Content{nullptr, false, C(v)->shared};
+  if (!w->content) {
+    N_VFreeEmpty(w);
+    return nullptr;
+  }
+  return w;
+}
+
+N_Vector clone(N_Vector v) {
+  N_Vector w = clone_empty(v);
+  if (!w) return nullptr;
+  const sunindextype cap = C(v)->shared->cap;
+  C(w)->data = new (std::nothrow) sunrealtype[std::size_t(cap > 0 ? cap : 1)]();
+  if (!C(w)->data) {
+    destroy(w);
+    return nullptr;
+  }
+  C(w)->own = true;
+  return w;
+}
+
+void space(N_Vector v, sunindextype* lrw, sunindextype* liw) {
+  *lrw = C(v)->shared->cap;
+  *liw = 1;
+}
+
+sunrealtype* get_array(N_Vector v) { return D(v); }
+void set_array(sunrealtype* d, N_Vector v) {
+  if (C(v)->own) delete[] C(v)->data;
+  C(v)->data = d;
+  C(v)->own = false;
+}
+void* get_comm(N_Vector) { return nullptr; }
+sunindextype get_length(N_Vector v) { return N(v); }
+
+void install(N_Vector v) {
   N_Vector_Ops o = v->ops;
+  o->nvgetvectorid = get_id;
+  o->nvclone = clone;
+  o->nvcloneempty = clone_empty;
+  o->nvdestroy = destroy;
+  o->nvspace = space;
+  o->nvgetarraypointer = get_array;
+  o->nvsetarraypointer = set_array;
+  o->nvgetcommunicator = get_comm;
+  o->nvgetlength = get_length;
+
   o->nvlinearsum = linear_sum;
   o->nvconst = set_const;
   o->nvprod = prod;
@@ -325,5 +396,27 @@ void install_fast_ops(N_Vector v) {
   o->nvwsqrsumlocal = wsqrsum;
   o->nvwsqrsummasklocal = wsqrsum_mask;
 }
+
+}  // namespace
+
+N_Vector new_resizable_vector(SUNContext ctx, SharedLength* shared) {
+  N_Vector v = N_VNewEmpty(ctx);
+  if (!v) return nullptr;
+  install(v);
+  v->content = new (std::nothrow) Content{nullptr, false, shared};
+  if (!v->content) {
+    N_VFreeEmpty(v);
+    return nullptr;
+  }
+  C(v)->data = new (std::nothrow) sunrealtype[std::size_t(shared->cap > 0 ? shared->cap : 1)]();
+  if (!C(v)->data) {
+    destroy(v);
+    return nullptr;
+  }
+  C(v)->own = true;
+  return v;
+}
+
+sunrealtype* vector_data(N_Vector v) { return D(v); }
 
 }  // namespace revreplay::integrate

@@ -1,17 +1,31 @@
-// Optimised operations for SUNDIALS' serial N_Vector.
+// revreplay's own N_Vector for CVODE: serial data, optimised operations, and a length that the
+// integrator can change between restarts.
 //
 // Debian's SUNDIALS 6.4 is compiled without optimisation, and its serial vector leaves the fused
-// operations unset, so CVODE falls back to chains of linear sums. install_fast_ops() replaces
-// every operation CVODE, SPGMR and the fixed-point solver use with -O3 loops (reductions marked
-// `omp simd`) and provides the fused and vector-array operations. Call it right after
-// N_VNew_Serial and before CVodeInit / SUNLinSol_SPGMR / SUNNonlinSol_FixedPoint: they clone the
-// vector, and clones copy the ops table.
+// operations unset, so CVODE would fall back to chains of slow linear sums. This vector provides
+// every operation CVODE, SPGMR and the fixed-point solver use as -O3 loops (sums in a fixed
+// eight-lane order, model/reduce.hpp, so that results do not depend on buffer alignment) and the
+// fused and vector-array operations.
+//
+// Resizable: each vector owns `capacity` values, and every clone of a vector shares one
+// SharedLength. The integrator sets `n` (and the divisor of the weighted RMS norm) before
+// CVodeReInit, and every vector CVODE and its solvers hold follows. This is how the active-set
+// network integrates only the columns that move (sim/network_engine.hpp).
 #pragma once
 
-#include <nvector/nvector_serial.h>
+#include <sundials/sundials_nvector.h>
 
 namespace revreplay::integrate {
 
-void install_fast_ops(N_Vector v);
+struct SharedLength {
+  sunindextype n = 0;    // current length
+  sunindextype cap = 0;  // allocated length of every vector
+  double norm_n = 1;     // divisor of the weighted RMS norm (the length, unless told otherwise)
+};
+
+// A new vector of `shared->cap` values (zeroed) whose length is shared->n. `shared` must outlive
+// the vector and all its clones.
+N_Vector new_resizable_vector(SUNContext ctx, SharedLength* shared);
+sunrealtype* vector_data(N_Vector v);
 
 }  // namespace revreplay::integrate

@@ -17,6 +17,12 @@ class System {
  public:
   virtual ~System() = default;
   virtual int size() const = 0;
+  // The largest size() the system will ever have (an active set grows and shrinks between
+  // restarts; the integrator allocates this much once).
+  virtual int capacity() const { return size(); }
+  // Divisor of the weighted RMS norm of the local error: size() unless the system counts
+  // components held outside the integrator (in closed form, with zero error).
+  virtual double norm_size() const { return double(size()); }
   // dy/dt at (t, y). May throw; the integrator stops and rethrows.
   virtual void rhs(double t, const double* y, double* ydot) = 0;
   // Event witnesses g_k(t, y); a root is a sign change in the direction given by root_directions.
@@ -39,6 +45,13 @@ struct Stats {
   long preconditioner_setups = 0;
   long root_evals = 0;
   long resets = 0;
+  // Filled by the network engine (CVODE's active set): why it restarted, and how large the
+  // integrated state was on average (state_seconds / seconds).
+  long entries = 0;      // columns slotted by an entry witness
+  long psi_events = 0;   // psi cap and release events
+  long clip_events = 0;  // weight clip and release events on integrated columns
+  long closed_form_clips = 0;  // clips solved in closed form (silent columns, the wall flow)
+  double state_seconds = 0, seconds = 0;
   Stats& operator+=(const Stats& o);
 };
 
@@ -47,7 +60,7 @@ enum class Advance { reached, root };
 class Integrator {
  public:
   virtual ~Integrator() = default;
-  // Start (or restart after a discontinuity) at (t0, y0).
+  // Start (or restart after a discontinuity) at (t0, y0); y0 has the system's current size().
   virtual void reset(double t0, const double* y0) = 0;
   // Integrate towards tout without stepping past tstop (tstop >= tout). On return t() is tout,
   // or the time of the first root if one comes first (Advance::root, see roots_found()).

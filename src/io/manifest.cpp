@@ -93,6 +93,13 @@ std::string stats_json(const integrate::Stats& s) {
       .integer("preconditioner_setups", s.preconditioner_setups)
       .integer("root_evals", s.root_evals)
       .integer("resets", s.resets);
+  if (s.seconds > 0) {
+    j.integer("entries", s.entries)
+        .integer("psi_events", s.psi_events)
+        .integer("clip_events", s.clip_events)
+        .integer("closed_form_clips", s.closed_form_clips)
+        .num("mean_state_size", s.state_seconds / s.seconds);
+  }
   return j.dump();
 }
 

@@ -99,13 +99,23 @@ int Network::collect_active(const double* x, Workspace& ws) const {
   return n;
 }
 
-void Network::action_mean(const double* W, const double* x, const Workspace& ws, double* ytilde) const {
+void Network::action_mean(const double* W, const double* x, Workspace& ws, double* ytilde) const {
+  for (int a = 0; a < ws.n_active; ++a) ws.wcol[a] = W + std::size_t(ws.active[a]) * kAction;
+  action_mean_cols(x, ws, ytilde);
+}
+
+void Network::action_replay(const double* W, const double* T, const double* x, Workspace& ws,
+                            double* yrep) const {
+  for (int a = 0; a < ws.n_active; ++a) ws.wcol[a] = W + std::size_t(ws.active[a]) * kAction;
+  action_replay_cols(T, x, ws, yrep);
+}
+
+void Network::action_mean_cols(const double* x, const Workspace& ws, double* ytilde) const {
   double acc[kAction] = {};
   const bool clip = p_.weight_norm == WeightNorm::l2_clip;
   for (int a = 0; a < ws.n_active; ++a) {
-    const int j = ws.active[a];
-    const double xj = x[j];
-    const double* w = W + std::size_t(j) * kAction;
+    const double xj = x[ws.active[a]];
+    const double* w = ws.wcol[a];
     if (clip) {
 #pragma omp simd
       for (int i = 0; i < kAction; ++i) acc[i] += std::max(w[i], 0.0) * xj;
@@ -119,14 +129,13 @@ void Network::action_mean(const double* W, const double* x, const Workspace& ws,
   for (int i = 0; i < kAction; ++i) ytilde[i] = vlogistic(c1 * acc[i] + off);
 }
 
-void Network::action_replay(const double* W, const double* T, const double* x, const Workspace& ws,
-                            double* yrep) const {
+void Network::action_replay_cols(const double* T, const double* x, const Workspace& ws, double* yrep) const {
   double acc[kAction] = {};
   const bool clip = p_.weight_norm == WeightNorm::l2_clip;
   for (int a = 0; a < ws.n_active; ++a) {
     const int j = ws.active[a];
     const double xj = x[j];
-    const double* w = W + std::size_t(j) * kAction;
+    const double* w = ws.wcol[a];
     const double* t = T + std::size_t(j) * kAction;
 #pragma omp simd
     for (int i = 0; i < kAction; ++i) acc[i] += ((clip ? std::max(w[i], 0.0) : w[i]) + t[i]) * xj;
@@ -188,105 +197,148 @@ void Network::normalise_weights(double* W, bool initial) const {
   }
 }
 
+ColumnMap Network::full_columns(const double* frozen_W) const {
+  ColumnMap c;
+  c.n = kPlace;
+  c.e = L_.e;
+  c.W = frozen_W ? -1 : L_.W;
+  c.W_const = frozen_W;
+  return c;
+}
+
 void Network::rhs(const double* s, double* out, const Drive& dr, Workspace& ws, const double* frozen_W) const {
+  rhs(s, out, dr, ws, full_columns(frozen_W));
+}
+
+void Network::rhs(const double* s, double* out, const Drive& dr, Workspace& ws, const ColumnMap& cols) const {
+  if (dr.frozen) {
+    std::fill(out, out + cols.e + std::size_t(cols.n) * kAction, 0.0);
+  } else {
+    place_cells_rhs(s, out, dr, ws);
+    action_factor(s, dr, ws, cols);
+    eligibility_rhs(s, out, ws, cols);
+  }
+  if (cols.W >= 0) weights_rhs(s, out, dr, cols);
+}
+
+// tau_I dI/dt, dD/dt, dF/dt, dpsi/dt (and the inhibition) for all 100 cells; leaves the rates in ws.x.
+void Network::place_cells_rhs(const double* s, double* out, const Drive& dr, Workspace& ws) const {
   const Params& p = p_;
   const double* I = s + L_.I;
   const double* D = s + L_.D;
   const double* F = s + L_.F;
   const double* psi = s + L_.psi;
-  const double* e = s + L_.e;
-  const double* W = frozen_W ? frozen_W : s + L_.W;
   double* dI = out + L_.I;
   double* dD = out + L_.D;
   double* dF = out + L_.F;
   double* dpsi = out + L_.psi;
-  double* de = out + L_.e;
-  double* dW = out + L_.W;
-
-  if (dr.frozen) {
-    std::fill(out, out + L_.W, 0.0);
+  rate(I, ws.x.data());
+  const double* x = ws.x.data();
+  for (int k = 0; k < kPlace; ++k) ws.xdf[k] = x[k] * D[k] * F[k];
+  if (dr.lambda != 0.0) {
+    for (int j = 0; j < kPlace; ++j) {
+      double acc = 0;
+      for (int m = 0; m < nn_[j]; ++m) acc += nw_[j][m] * ws.xdf[nb_[j][m]];
+      ws.syn[j] = dr.lambda * acc;
+    }
   } else {
-    // ---- place cells
-    rate(I, ws.x.data());
-    const double* x = ws.x.data();
-    for (int k = 0; k < kPlace; ++k) ws.xdf[k] = x[k] * D[k] * F[k];
-    if (dr.lambda != 0.0) {
-      for (int j = 0; j < kPlace; ++j) {
-        double acc = 0;
-        for (int m = 0; m < nn_[j]; ++m) acc += nw_[j][m] * ws.xdf[nb_[j][m]];
-        ws.syn[j] = dr.lambda * acc;
-      }
-    } else {
-      ws.syn.fill(0.0);
-    }
-    const double inh = L_.inh >= 0 ? s[L_.inh] : 0.0;
-    const double inv_tau_I = 1.0 / p.tau_I;
-    for (int j = 0; j < kPlace; ++j)
-      dI[j] = (-I[j] + std::min(psi[j], p.psi_max) * ws.syn[j] + dr.place_input[j] - inh) * inv_tau_I;
-    if (L_.inh >= 0) {
-      double sx = 0;
-      for (int k = 0; k < kPlace; ++k) sx += x[k];
-      out[L_.inh] = (-inh + p.w_inh * sx) / p.tau_inh;
-    }
-    // ---- short-term plasticity and intrinsic plasticity
-#pragma omp simd
-    for (int k = 0; k < kPlace; ++k) {
-      dD[k] = (1.0 - D[k]) / p.tau_D - ws.xdf[k];
-      dF[k] = (p.U - F[k]) / p.tau_F + p.U * (1.0 - F[k]) * x[k];
-      dpsi[k] = psi_drive(psi[k], x[k]);
-    }
-    for (int k = 0; k < kPlace; ++k)  // psi <= psi_max
-      if (dr.psi_capped ? dr.psi_capped[k] != 0 : (psi[k] >= p.psi_max && dpsi[k] > 0)) dpsi[k] = 0;
-    // ---- action cells and the eligibility trace
-    collect_active(x, ws);
-    action_mean(W, x, ws, ws.ytilde.data());
-    const double* yt = ws.ytilde.data();
-    switch (dr.rule) {
-      case Rule::explore:
-        for (int i = 0; i < kAction; ++i) ws.g[i] = (dr.y[i] - yt[i]) * yt[i] * (1.0 - yt[i]);
-        break;
-      case Rule::replay_absolute:
-        action_replay(W, dr.tag, x, ws, ws.yrep.data());
-        for (int i = 0; i < kAction; ++i) ws.g[i] = ws.yrep[i] * yt[i] * (1.0 - yt[i]);
-        break;
-      case Rule::replay_difference:
-        action_replay(W, dr.tag, x, ws, ws.yrep.data());
-        for (int i = 0; i < kAction; ++i) ws.g[i] = (ws.yrep[i] - yt[i]) * yt[i] * (1.0 - yt[i]);
-        break;
-    }
-    const double inv_tau_e = 1.0 / p.tau_e;
-#pragma omp simd
-    for (int n = 0; n < kSyn; ++n) de[n] = -e[n] * inv_tau_e;
-    for (int a = 0; a < ws.n_active; ++a) {
-      const int j = ws.active[a];
-      const double xj = x[j];
-      double* dej = de + std::size_t(j) * kAction;
-#pragma omp simd
-      for (int i = 0; i < kAction; ++i) dej[i] += ws.g[i] * xj;
-    }
+    ws.syn.fill(0.0);
   }
+  const double inh = L_.inh >= 0 ? s[L_.inh] : 0.0;
+  const double inv_tau_I = 1.0 / p.tau_I;
+  for (int j = 0; j < kPlace; ++j)
+    dI[j] = (-I[j] + std::min(psi[j], p.psi_max) * ws.syn[j] + dr.place_input[j] - inh) * inv_tau_I;
+  if (L_.inh >= 0) {
+    double sx = 0;
+    for (int k = 0; k < kPlace; ++k) sx += x[k];
+    out[L_.inh] = (-inh + p.w_inh * sx) / p.tau_inh;
+  }
+#pragma omp simd
+  for (int k = 0; k < kPlace; ++k) {
+    dD[k] = (1.0 - D[k]) / p.tau_D - ws.xdf[k];
+    dF[k] = (p.U - F[k]) / p.tau_F + p.U * (1.0 - F[k]) * x[k];
+    dpsi[k] = psi_drive(psi[k], x[k]);
+  }
+  for (int k = 0; k < kPlace; ++k)  // psi <= psi_max
+    if (dr.psi_capped ? dr.psi_capped[k] != 0 : (psi[k] >= p.psi_max && dpsi[k] > 0)) dpsi[k] = 0;
+}
 
-  // ---- weights: dW/dt = eta/sigma^2 R e, projected onto {w >= 0, |w_:j| fixed} (l2_clip), which
-  // is the dt -> 0 limit of the published clip-and-normalise after every update.
+// The active cells, their weight columns, y~ and the postsynaptic factor g of the eligibility.
+void Network::action_factor(const double* s, const Drive& dr, Workspace& ws, const ColumnMap& cols) const {
+  const double* x = ws.x.data();
+  collect_active(x, ws);
+  for (int a = 0; a < ws.n_active; ++a) {
+    const int j = ws.active[a];
+    const int sl = cols.slot_of(j);
+    ws.wcol[a] = (cols.W >= 0 && sl >= 0) ? s + cols.W + std::size_t(sl) * kAction
+                                         : cols.W_const + std::size_t(j) * kAction;
+  }
+  action_mean_cols(x, ws, ws.ytilde.data());
+  const double* yt = ws.ytilde.data();
+  switch (dr.rule) {
+    case Rule::explore:
+      for (int i = 0; i < kAction; ++i) ws.g[i] = (dr.y[i] - yt[i]) * yt[i] * (1.0 - yt[i]);
+      break;
+    case Rule::replay_absolute:
+      action_replay_cols(dr.tag, x, ws, ws.yrep.data());
+      for (int i = 0; i < kAction; ++i) ws.g[i] = ws.yrep[i] * yt[i] * (1.0 - yt[i]);
+      break;
+    case Rule::replay_difference:
+      action_replay_cols(dr.tag, x, ws, ws.yrep.data());
+      for (int i = 0; i < kAction; ++i) ws.g[i] = (ws.yrep[i] - yt[i]) * yt[i] * (1.0 - yt[i]);
+      break;
+  }
+}
+
+// de_ij/dt = -e_ij/tau_e + g_i x_j over the slots.
+void Network::eligibility_rhs(const double* s, double* out, Workspace& ws, const ColumnMap& cols) const {
+  const double* e = s + cols.e;
+  double* de = out + cols.e;
+  const double* x = ws.x.data();
+  const double inv_tau_e = 1.0 / p_.tau_e;
+  const std::size_t n = std::size_t(cols.n) * kAction;
+#pragma omp simd
+  for (std::size_t k = 0; k < n; ++k) de[k] = -e[k] * inv_tau_e;
+  for (int a = 0; a < ws.n_active; ++a) {
+    const int j = ws.active[a];
+    const int sl = cols.slot_of(j);
+    if (sl < 0) continue;  // not represented (see rhs)
+    const double xj = x[j];
+    double* dej = de + std::size_t(sl) * kAction;
+#pragma omp simd
+    for (int i = 0; i < kAction; ++i) dej[i] += ws.g[i] * xj;
+  }
+}
+
+// dW/dt = eta/sigma^2 R e, projected onto {w >= 0, |w_:j| fixed} (l2_clip), which is the dt -> 0
+// limit of the published clip-and-normalise after every update; l1_initial: unconstrained.
+void Network::weights_rhs(const double* s, double* out, const Drive& dr, const ColumnMap& cols) const {
+  const Params& p = p_;
+  const double* e = s + cols.e;
+  const double* W = s + cols.W;
+  double* dW = out + cols.W;
+  const std::size_t n = std::size_t(cols.n) * kAction;
   const double k = p.eta / (p.sigma * p.sigma) * dr.reward;
-  if (frozen_W) return;  // caller guarantees dW/dt = 0 (R = 0)
   if (k == 0.0) {
-    std::fill(dW, dW + kSyn, 0.0);
+    std::fill(dW, dW + n, 0.0);
     return;
   }
   if (p.weight_norm == WeightNorm::l1_initial) {
 #pragma omp simd
-    for (int n = 0; n < kSyn; ++n) dW[n] = k * e[n];
+    for (std::size_t m = 0; m < n; ++m) dW[m] = k * e[m];
     return;
   }
-  for (int j = 0; j < kPlace; ++j) {
-    const double* w = W + std::size_t(j) * kAction;
-    const double* ej = e + std::size_t(j) * kAction;
-    double* dw = dW + std::size_t(j) * kAction;
-    const unsigned char* held = dr.w_clipped ? dr.w_clipped + std::size_t(j) * kAction : nullptr;
+  for (int sl = 0; sl < cols.n; ++sl) {
+    const double* w = W + std::size_t(sl) * kAction;
+    const double* ej = e + std::size_t(sl) * kAction;
+    double* dw = dW + std::size_t(sl) * kAction;
+    const unsigned char* held = dr.w_clipped ? dr.w_clipped + std::size_t(cols.cell_of(sl)) * kAction : nullptr;
     if (held) {
 #pragma omp simd
-      for (int i = 0; i < kAction; ++i) dw[i] = held[i] ? 0.0 : k * ej[i];  // clipped at 0 (an event)
+      for (int i = 0; i < kAction; ++i) {  // clipped at 0 (an event) until pushed up
+        const double v = k * ej[i];
+        dw[i] = (held[i] && v <= 0.0) ? 0.0 : v;
+      }
     } else {
 #pragma omp simd
       for (int i = 0; i < kAction; ++i) {
@@ -305,10 +357,16 @@ void Network::rhs(const double* s, double* out, const Drive& dr, Workspace& ws, 
 }
 
 void Network::jacobian_diagonal(const double* s, const Drive& dr, Workspace& ws, double* diag) const {
+  jacobian_diagonal(s, dr, ws, full_columns(), diag);
+}
+
+void Network::jacobian_diagonal(const double* s, const Drive& dr, Workspace& ws, const ColumnMap& cols,
+                                double* diag) const {
   // The dominant diagonal terms: linear decays and the rate-dependent STP terms. The recurrent
   // self-coupling is zero (no self-connections) and the weight block has no diagonal decay.
   const Params& p = p_;
-  std::fill(diag, diag + L_.size, 0.0);
+  const std::size_t n = std::size_t(cols.W >= 0 ? cols.W : cols.e) + std::size_t(cols.n) * kAction;
+  std::fill(diag, diag + n, 0.0);
   if (dr.frozen) return;
   rate(s + L_.I, ws.x.data());
   const double* F = s + L_.F;
@@ -319,7 +377,7 @@ void Network::jacobian_diagonal(const double* s, const Drive& dr, Workspace& ws,
     diag[L_.psi + j] = -1.0 / p.tau_psi;
   }
   if (L_.inh >= 0) diag[L_.inh] = -1.0 / p.tau_inh;
-  std::fill(diag + L_.e, diag + L_.e + kSyn, -1.0 / p.tau_e);
+  std::fill(diag + cols.e, diag + cols.e + std::size_t(cols.n) * kAction, -1.0 / p.tau_e);
 }
 
 }  // namespace revreplay::model

@@ -59,9 +59,24 @@ struct Drive {
   // Cells held at psi_max (dpsi = 0) by an event-located cap (CVODE); nullptr: the projected
   // flow's local rule (dpsi = 0 where psi >= psi_max and the drive is positive).
   const unsigned char* psi_capped = nullptr;
-  // Weights held at 0 by an event-located clip (CVODE; 72 x 100); nullptr: the local rule
-  // (dw = 0 where w <= 0 and the push is negative).
+  // Weights clipped at 0 by an event (CVODE; 72 x 100): held (dw = 0) until their push turns
+  // positive; nullptr: the local rule (dw = 0 where w <= 0 and the push is negative).
   const unsigned char* w_clipped = nullptr;
+};
+
+// Which synapse columns (the 72 synapses of one place cell) a state vector holds, and where.
+// The full layout holds all 100 in cell order (e at Layout::e, W at Layout::W). An active-set
+// state (CVODE) holds only a few "slots": the columns of cells that fire or may fire; the other
+// columns evolve in closed form outside the state (sim/network_engine.hpp).
+struct ColumnMap {
+  int n = kPlace;                   // slots
+  const int* cell = nullptr;        // slot -> place cell (nullptr: identity)
+  const int* slot = nullptr;        // place cell -> slot, or -1 (nullptr: identity)
+  int e = -1;                       // offset of the e slots (72 values each) in the state
+  int W = -1;                       // offset of the W slots, or -1: W is not in the state
+  const double* W_const = nullptr;  // column-major 72 x 100: the weights of cells without a W slot
+  int cell_of(int s) const { return cell ? cell[s] : s; }
+  int slot_of(int j) const { return slot ? slot[j] : j; }
 };
 
 // Scratch space for one right-hand-side evaluation (one per integrator; not shared).
@@ -73,6 +88,7 @@ struct Workspace {
   std::array<double, kAction> yrep{};   // y_replay
   std::array<double, kAction> g{};      // postsynaptic factor of the eligibility
   std::array<int, kPlace> active{};     // indices of place cells with x > 0
+  std::array<const double*, kPlace> wcol{};  // their weight columns
   int n_active = 0;
 };
 
@@ -113,10 +129,13 @@ class Network {
   int collect_active(const double* x, Workspace& ws) const;
   // y~ = sigmoid(c1 (W x - c2)) using only active columns; W is column-major 72 x 100.
   // With weight_norm = l2_clip negative weights (integration round-off) are read as 0.
-  void action_mean(const double* W, const double* x, const Workspace& ws, double* ytilde) const;
+  void action_mean(const double* W, const double* x, Workspace& ws, double* ytilde) const;
   // y_replay = sigmoid(c1 ((W + T) x - c2)).
-  void action_replay(const double* W, const double* T, const double* x, const Workspace& ws,
+  void action_replay(const double* W, const double* T, const double* x, Workspace& ws,
                      double* yrep) const;
+  // The same with the active cells' weight columns already in ws.wcol.
+  void action_mean_cols(const double* x, const Workspace& ws, double* ytilde) const;
+  void action_replay_cols(const double* T, const double* x, const Workspace& ws, double* yrep) const;
   // Population vector (angle, magnitude) of 72 action values (paper eqs. theta_target, m).
   void population_vector(const double* y, double& angle, double& magnitude) const;
 
@@ -133,9 +152,17 @@ class Network {
   // phases without reward) and W is read from frozen_W; `out` then has layout().W values.
   void rhs(const double* state, double* out, const Drive& drive, Workspace& ws,
            const double* frozen_W = nullptr) const;
+  // The same over a state that holds the synapse columns `cols` (the place-cell block first,
+  // layout().head values). A cell that fires without a slot contributes to y~ through
+  // cols.W_const; its own eligibility is not represented (the caller keeps such cells slotted).
+  void rhs(const double* state, double* out, const Drive& drive, Workspace& ws, const ColumnMap& cols) const;
+  // The full layout as a ColumnMap (all 100 columns; W in the state unless frozen_W is given).
+  ColumnMap full_columns(const double* frozen_W = nullptr) const;
 
   // Diagonal of the Jacobian (for the Jacobi preconditioner), approximated per block.
   void jacobian_diagonal(const double* state, const Drive& drive, Workspace& ws, double* diag) const;
+  void jacobian_diagonal(const double* state, const Drive& drive, Workspace& ws, const ColumnMap& cols,
+                         double* diag) const;
 
  private:
   Params p_;
@@ -146,6 +173,12 @@ class Network {
   std::array<std::array<int, 8>, kPlace> nb_{};
   std::array<std::array<double, 8>, kPlace> nw_{};
   double code_den_ = 0;  // theta_d^2 or 2 theta_d^2 (rad^2)
+
+  // Stages of rhs().
+  void place_cells_rhs(const double* s, double* out, const Drive& dr, Workspace& ws) const;
+  void action_factor(const double* s, const Drive& dr, Workspace& ws, const ColumnMap& cols) const;
+  void eligibility_rhs(const double* s, double* out, Workspace& ws, const ColumnMap& cols) const;
+  void weights_rhs(const double* s, double* out, const Drive& dr, const ColumnMap& cols) const;
 };
 
 }  // namespace revreplay::model

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "model/errors.hpp"
+#include "model/weight_flow.hpp"
 
 namespace revreplay::sim {
 
@@ -20,45 +21,88 @@ constexpr double kWitnessOffset = 1e-12;
 bool reached(double t, double target) { return t >= target - 1e-12 * std::max(1.0, std::fabs(target)); }
 }  // namespace
 
-// The prefix system: the state before W, with W held constant.
-class NetworkEngine::Prefix final : public integrate::System {
+// ---- the three systems the integrators see
+
+// Euler, weight-moving phases: the full state.
+class NetworkEngine::FullSystem final : public integrate::System {
  public:
-  explicit Prefix(NetworkEngine& e) : e_(e) {}
-  int size() const override { return e_.net_.layout().W; }
-  void rhs(double t, const double* y, double* ydot) override { e_.rhs_prefix(t, y, ydot); }
-  int n_roots() const override { return e_.n_roots(); }
-  void roots(double t, const double* y, double* g) override { e_.roots(t, y, g); }
-  std::vector<int> root_directions() const override { return e_.root_directions(); }
-  void jacobian_diagonal(double t, const double* y, double* diag) override {
-    std::vector<double>& full = e_.diag_scratch_;
-    e_.jacobian_diagonal(t, y, full.data());
-    std::copy(full.begin(), full.begin() + size(), diag);
-  }
+  explicit FullSystem(NetworkEngine& e) : e_(e) {}
+  int size() const override { return e_.net_.size(); }
+  void rhs(double t, const double* y, double* ydot) override { e_.rhs_full(t, y, ydot); }
   std::string component_name(int i) const override { return e_.component_name(i); }
 
  private:
   NetworkEngine& e_;
 };
 
-NetworkEngine::NetworkEngine(const model::Network& net, const double* W0, const PoseSource& poses,
-                             const Witness* witness)
-    : net_(net), p_(net.params()), poses_(poses), witness_(witness), y_(net.size()), tag_(kSyn, 0.0) {
-  n_witness_ = witness_ ? witness_->count() : 0;
-  use_caps_ = p_.integrator == model::Integrator::cvode;
-  use_clips_ = use_caps_ && p_.weight_norm == model::WeightNorm::l2_clip;
+// Euler, other phases: the state before W, with W held constant.
+class NetworkEngine::PrefixSystem final : public integrate::System {
+ public:
+  explicit PrefixSystem(NetworkEngine& e) : e_(e) {}
+  int size() const override { return e_.net_.layout().W; }
+  void rhs(double t, const double* y, double* ydot) override { e_.rhs_prefix(t, y, ydot); }
+  std::string component_name(int i) const override { return e_.component_name(i); }
+
+ private:
+  NetworkEngine& e_;
+};
+
+// CVODE: the place-cell block, then the eligibility of the slotted columns, then (while the
+// weights move) their weights. Its length changes at restarts.
+class NetworkEngine::ActiveSystem final : public integrate::System {
+ public:
+  explicit ActiveSystem(NetworkEngine& e) : e_(e) {}
+  int size() const override {
+    const model::ColumnMap& c = e_.cols_;
+    return c.e + c.n * kAction * (c.W >= 0 ? 2 : 1);
+  }
+  int capacity() const override { return e_.net_.size(); }
+  void rhs(double t, const double* y, double* ydot) override { e_.rhs_active(t, y, ydot); }
+  int n_roots() const override { return e_.n_roots(); }
+  void roots(double t, const double* y, double* g) override { e_.roots(t, y, g); }
+  std::vector<int> root_directions() const override { return std::vector<int>(std::size_t(e_.n_roots()), -1); }
+  void jacobian_diagonal(double t, const double* y, double* diag) override {
+    e_.net_.jacobian_diagonal(y, e_.drive_at(t), e_.ws_, e_.cols_, diag);
+  }
+  std::string component_name(int i) const override { return e_.active_component_name(i); }
+
+ private:
+  NetworkEngine& e_;
+};
+
+NetworkEngine::NetworkEngine(const model::Network& net, const double* W0, const PoseSource& poses)
+    : net_(net), p_(net.params()), poses_(poses), cvode_(p_.integrator == model::Integrator::cvode),
+      y_(net.size()), tag_(kSyn, 0.0) {
+  use_caps_ = cvode_;
+  use_clips_ = cvode_ && p_.weight_norm == model::WeightNorm::l2_clip;
   clipped_.assign(kSyn, 0);
   diag_scratch_.assign(net.size(), 0.0);
-  prefix_sys_ = std::make_unique<Prefix>(*this);
   const integrate::Options opt = integrate::options_from(p_);
-  if (p_.integrator == model::Integrator::cvode) {
-    full_ = integrate::make_cvode(*this, opt);
-    part_ = integrate::make_cvode(*prefix_sys_, opt);
-  } else {
-    full_ = integrate::make_euler(*this, opt, &NetworkEngine::project_tramp, this);
-    part_ = integrate::make_euler(*prefix_sys_, opt, &NetworkEngine::project_tramp, this);
-  }
-  integ_ = part_.get();
   net_.initial_state(y_.data(), W0);
+  slot_of_.fill(-1);
+  cols_.n = 0;
+  cols_.cell = slot_cell_.data();
+  cols_.slot = slot_of_.data();
+  cols_.e = net_.layout().head;
+  cols_.W = -1;
+  cols_.W_const = y_.data() + net_.layout().W;
+  // A column is slotted before its cell can fire: when I_j reaches epsilon - margin.
+  const double margin = std::max(1e-3, 0.05 * std::fabs(p_.epsilon));
+  I_entry_ = p_.epsilon - margin;
+  I_drop_ = p_.epsilon - 2.0 * margin;
+  can_fire_ = p_.alpha > 0.0;
+  if (cvode_) {
+    packed_.assign(net.size(), 0.0);
+    active_sys_ = std::make_unique<ActiveSystem>(*this);
+    active_ = integrate::make_cvode(*active_sys_, opt);
+    integ_ = active_.get();
+  } else {
+    full_sys_ = std::make_unique<FullSystem>(*this);
+    prefix_sys_ = std::make_unique<PrefixSystem>(*this);
+    full_ = integrate::make_euler(*full_sys_, opt, &NetworkEngine::project_tramp, this);
+    part_ = integrate::make_euler(*prefix_sys_, opt, &NetworkEngine::project_tramp, this);
+    integ_ = part_.get();
+  }
   drive_.place_input = zeros_.data();
   drive_.y = held_y_.data();
   drive_.tag = tag_.data();
@@ -66,93 +110,8 @@ NetworkEngine::NetworkEngine(const model::Network& net, const double* W0, const 
 
 NetworkEngine::~NetworkEngine() = default;
 
-double NetworkEngine::weight_push(int n, const double* y) const {
-  return p_.eta / (p_.sigma * p_.sigma) * drive_.reward * y[net_.layout().e + n];
-}
-
-void NetworkEngine::update_caps() {
-  if (!use_caps_) return;
-  const model::Layout& L = net_.layout();
-  net_.rate(y_.data() + L.I, x_obs_.data());
-  for (int k = 0; k < kPlace; ++k) {
-    const double psi = y_[L.psi + k];
-    capped_[k] = psi >= p_.psi_max && net_.psi_drive(p_.psi_max, x_obs_[k]) > 0;
-    if (capped_[k]) y_[L.psi + k] = p_.psi_max;
-  }
-  if (!use_clips_) return;
-  const bool moving = drive_.reward != 0.0;
-  for (int n = 0; n < kSyn; ++n) {
-    double& w = y_[L.W + n];
-    if (w < 0.0) w = 0.0;
-    // A weight at 0 is held unless pushed up (a zero push holds it: nothing moves it then).
-    clipped_[n] = moving && w <= 0.0 && weight_push(n, y_.data()) <= 0.0;
-  }
-}
-
-bool NetworkEngine::process_cap_roots(integrate::Integrator& in) {
-  const std::vector<int>& found = in.roots_found();
-  found_.assign(found.begin(), found.begin() + n_witness_);
-  bool witness = false;
-  for (int k = 0; k < n_witness_; ++k) witness = witness || found[k] != 0;
-  const model::Layout& L = net_.layout();
-  for (int k = 0; k < kPlace; ++k) {
-    if (found[n_witness_ + k] == 0) continue;
-    if (!capped_[k]) {
-      capped_[k] = 1;
-      y_[L.psi + k] = p_.psi_max;
-    } else {
-      capped_[k] = 0;
-    }
-  }
-  if (&in == full_.get() && use_clips_) {
-    for (int j = 0; j < kPlace; ++j) {
-      if (found[n_witness_ + kPlace + j] == 0) continue;
-      // The column's free weight nearest 0 is clipped; held weights whose push turned
-      // non-negative are released.
-      for (int i = 0; i < kAction; ++i) {
-        const int n = j * kAction + i;
-        if (clipped_[n]) {
-          if (weight_push(n, y_.data()) >= kWitnessOffset - 1e-9) clipped_[n] = 0;
-        } else if (y_[L.W + n] <= 1e-9 && weight_push(n, y_.data()) < 0.0) {  // reached -offset, pushed down
-          clipped_[n] = 1;
-          y_[L.W + n] = 0.0;
-        }
-      }
-    }
-  }
-  in.reset(t_, y_.data());
-  return witness;
-}
-
-void NetworkEngine::start(double t0) {
-  t_ = t0;
-  phase_ = Phase::explore;
-  explore_drive();
-  drive_.rule = model::Rule::explore;
-  const body::Pose p = poses_.pose_at(t0);
-  net_.place_input(p.x, p.y, last_place_.data());
-  restart();
-}
-
-void NetworkEngine::explore_drive() {
-  drive_ = model::Drive{};
-  drive_.place_input = zeros_.data();
-  drive_.y = held_y_.data();
-  drive_.tag = tag_.data();
-}
-
-void NetworkEngine::restart() {
-  net_.clamp_bounds(y_.data());
-  update_caps();
-  integ_ = drive_.reward != 0.0 ? full_.get() : part_.get();
-  integ_->reset(t_, y_.data());
-}
-
-integrate::Stats NetworkEngine::stats() const {
-  integrate::Stats s = full_->stats();
-  s += part_->stats();
-  return s;
-}
+// ------------------------------------------------------------------------------------------
+// Right-hand sides and witnesses
 
 model::Drive NetworkEngine::drive_at(double t) {
   model::Drive d = drive_;
@@ -169,60 +128,77 @@ model::Drive NetworkEngine::drive_at(double t) {
   return d;
 }
 
+void NetworkEngine::rhs_full(double t, const double* y, double* ydot) { net_.rhs(y, ydot, drive_at(t), ws_); }
+
 void NetworkEngine::rhs_prefix(double t, const double* y, double* ydot) {
   net_.rhs(y, ydot, drive_at(t), ws_, y_.data() + net_.layout().W);
 }
 
-void NetworkEngine::rhs(double t, const double* y, double* ydot) {
+void NetworkEngine::rhs_active(double t, const double* y, double* ydot) {
   model::Drive d = drive_at(t);
   if (use_clips_) d.w_clipped = clipped_.data();
-  net_.rhs(y, ydot, d, ws_);
+  net_.rhs(y, ydot, d, ws_, cols_);
 }
 
-void NetworkEngine::roots(double t, const double* y, double* g) {
-  if (witness_) witness_->values(t, poses_.pose_at(t), g);
-  if (!use_caps_) return;
+// Four witnesses, each the minimum over its members (continuous, so CVODE's root finding
+// applies; process_roots() identifies the members that crossed):
+//   0 psi cap:     min over the cells below the cap of psi_max + off - psi_k
+//   1 psi release: min over the cells held at the cap of drive(psi_max, x_k) + off
+//   2 entry:       min over unslotted cells of I_entry - I_j
+//   3 clip:        min over the slotted columns' free weights (moving phases) of w + off. A held
+//                  weight is released by the right-hand side itself when its push turns
+//                  positive: dw/dt is continuous there (the push crosses 0), so no event is needed.
+// The offsets keep a witness from starting a segment at exactly 0 (CVODE treats such a root as
+// inactive and would miss its later crossing).
+void NetworkEngine::member_witnesses(const double* y, double* g) const {
   const model::Layout& L = net_.layout();
-  double* gc = g + n_witness_;
-  for (int k = 0; k < kPlace; ++k) {
-    // Witnesses are offset by kWitnessOffset so that none starts at exactly 0 after a restart
-    // (CVODE treats such a root as inactive and would miss its later crossing).
-    if (drive_.frozen) {
-      gc[k] = 1.0;  // psi does not move (the weights may: clips below)
-    } else if (capped_[k]) {
-      const double x = std::clamp(p_.alpha * (y[L.I + k] - p_.epsilon), 0.0, p_.rate_max);
-      gc[k] = net_.psi_drive(p_.psi_max, x) + kWitnessOffset;  // release when the drive turns negative
-    } else {
-      gc[k] = p_.psi_max + kWitnessOffset - y[L.psi + k];      // cap when psi reaches psi_max
-    }
-  }
-  // Weight clips: per column, the smallest free weight, and minus the push on held ones.
-  double* gw = gc + kPlace;
-  const bool moving = use_clips_ && drive_.reward != 0.0;
-  for (int j = 0; j < kPlace; ++j) {
-    if (!moving) {
-      gw[j] = 1.0;
-      continue;
-    }
-    const double* w = y + L.W + std::size_t(j) * kAction;
-    const double* e = y + L.e + std::size_t(j) * kAction;
-    const unsigned char* held = clipped_.data() + std::size_t(j) * kAction;
-    const double k = p_.eta / (p_.sigma * p_.sigma) * drive_.reward;
-    double m = 1e300;
+  for (int k = 0; k < kPlace; ++k) g[k] = psi_witness(y, k);
+  double* ge = g + kPlace;
+  for (int j = 0; j < kPlace; ++j)
+    ge[j] = (slot_of_[std::size_t(j)] >= 0 || !can_fire_) ? kInf : I_entry_ - y[L.I + j];
+  double* gw = g + 2 * kPlace;
+  std::fill(gw, gw + kPlace, kInf);
+  if (!use_clips_ || cols_.W < 0) return;
+  for (int s = 0; s < n_slots_; ++s) gw[slot_cell_[std::size_t(s)]] = column_witness(y, s);
+}
+
+double NetworkEngine::psi_witness(const double* y, int k) const {
+  const model::Layout& L = net_.layout();
+  if (!capped_[std::size_t(k)]) return p_.psi_max + kWitnessOffset - y[L.psi + k];
+  const double x = std::clamp(p_.alpha * (y[L.I + k] - p_.epsilon), 0.0, p_.rate_max);
+  return net_.psi_drive(p_.psi_max, x) + kWitnessOffset;
+}
+
+double NetworkEngine::column_witness(const double* y, int s) const {
+  const int j = slot_cell_[std::size_t(s)];
+  const double* w = y + cols_.W + std::size_t(s) * kAction;
+  const double* e = y + cols_.e + std::size_t(s) * kAction;
+  const unsigned char* held = clipped_.data() + std::size_t(j) * kAction;
+  const double k = p_.eta / (p_.sigma * p_.sigma) * drive_.reward;
+  double m = 1e300;
 #pragma omp simd reduction(min : m)
-    for (int i = 0; i < kAction; ++i) m = std::min(m, held[i] ? -k * e[i] : w[i]);
-    gw[j] = m + kWitnessOffset;
+  for (int i = 0; i < kAction; ++i) m = std::min(m, (held[i] && k * e[i] <= 0.0) ? 1e300 : w[i]);
+  return m + kWitnessOffset;
+}
+
+void NetworkEngine::roots(double, const double* y, double* g) {
+  const model::Layout& L = net_.layout();
+  double cap = 1.0, release = 1.0;
+  for (int k = 0; k < kPlace; ++k) {
+    if (capped_[std::size_t(k)]) release = std::min(release, psi_witness(y, k));
+    else cap = std::min(cap, p_.psi_max + kWitnessOffset - y[L.psi + k]);
   }
-}
-
-std::vector<int> NetworkEngine::root_directions() const {
-  std::vector<int> d = witness_ ? witness_->directions() : std::vector<int>{};
-  if (use_caps_) d.insert(d.end(), 2 * kPlace, -1);
-  return d;
-}
-
-void NetworkEngine::jacobian_diagonal(double, const double* y, double* diag) {
-  net_.jacobian_diagonal(y, drive_, ws_, diag);
+  double entry = 1.0;
+  if (can_fire_)
+    for (int j = 0; j < kPlace; ++j)
+      if (slot_of_[std::size_t(j)] < 0) entry = std::min(entry, I_entry_ - y[L.I + j]);
+  double clip = 1.0;
+  if (use_clips_ && cols_.W >= 0)
+    for (int s = 0; s < n_slots_; ++s) clip = std::min(clip, column_witness(y, s));
+  g[0] = cap;
+  g[1] = release;
+  g[2] = entry;
+  g[3] = clip;
 }
 
 std::string NetworkEngine::component_name(int i) const {
@@ -238,6 +214,247 @@ std::string NetworkEngine::component_name(int i) const {
   if (L.inh >= 0 && i == L.inh) return "inhibition";
   if (i < L.W) return syn("e", i - L.e);
   return syn("W", i - L.W);
+}
+
+std::string NetworkEngine::active_component_name(int i) const {
+  const model::Layout& L = net_.layout();
+  if (i < cols_.e) return component_name(i);
+  const bool w = cols_.W >= 0 && i >= cols_.W;
+  const int k = i - (w ? cols_.W : cols_.e);
+  const int cell = slot_cell_[std::size_t(k / kAction)];
+  return component_name((w ? L.W : L.e) + cell * kAction + k % kAction);
+}
+
+// ------------------------------------------------------------------------------------------
+// Restarts and the active set
+
+double NetworkEngine::weight_push(int n) const {
+  return p_.eta / (p_.sigma * p_.sigma) * drive_.reward * y_[std::size_t(net_.layout().e + n)];
+}
+
+void NetworkEngine::update_caps() {
+  if (!use_caps_) return;
+  const model::Layout& L = net_.layout();
+  net_.rate(y_.data() + L.I, x_obs_.data());
+  for (int k = 0; k < kPlace; ++k) {  // at the cap with a rising drive: held there
+    capped_[std::size_t(k)] = y_[L.psi + k] >= p_.psi_max && net_.psi_drive(p_.psi_max, x_obs_[k]) > 0;
+    if (capped_[std::size_t(k)]) y_[L.psi + k] = p_.psi_max;
+  }
+  if (!use_clips_) return;
+  const bool mv = moving();
+  for (int s = 0; s < n_slots_; ++s) {
+    const int j = slot_cell_[std::size_t(s)];
+    for (int i = 0; i < kAction; ++i) {
+      const int n = j * kAction + i;
+      double& w = y_[std::size_t(L.W + n)];
+      if (w < 0.0) w = 0.0;
+      // A weight at 0 is held unless pushed up (a zero push holds it: nothing moves it then).
+      clipped_[std::size_t(n)] = mv && w <= 0.0 && weight_push(n) <= 0.0;
+    }
+  }
+}
+
+void NetworkEngine::advance_lazy(int j) {
+  const double dt = t_ - lazy_t_[std::size_t(j)];
+  lazy_t_[std::size_t(j)] = t_;
+  if (!(dt > 0.0) || phase_ == Phase::hold) return;  // held: the network is frozen
+  const model::Layout& L = net_.layout();
+  double* e = y_.data() + L.e + std::size_t(j) * kAction;
+  bool any = false;
+  for (int i = 0; i < kAction; ++i) any = any || e[i] != 0.0;
+  if (!any) return;
+  if (moving()) {
+    // The push keeps its direction and decays: its time integral over dt is tau_e (1 - e^{-dt/tau_e}).
+    const double A = -p_.tau_e * std::expm1(-dt / p_.tau_e);
+    const double k = p_.eta / (p_.sigma * p_.sigma) * drive_.reward;
+    for (int i = 0; i < kAction; ++i) v_buf_[std::size_t(i)] = k * e[i];
+    double* w = y_.data() + L.W + std::size_t(j) * kAction;
+    if (p_.weight_norm == model::WeightNorm::l2_clip) astats_.closed_form_clips += model::flow_column_l2(w, v_buf_.data(), A);
+    else model::flow_column_l1(w, v_buf_.data(), A);
+  }
+  const double decay = std::exp(-dt / p_.tau_e);
+  for (int i = 0; i < kAction; ++i) e[i] *= decay;
+}
+
+void NetworkEngine::sync() {
+  if (!cvode_) return;
+  for (int j = 0; j < kPlace; ++j)
+    if (slot_of_[std::size_t(j)] < 0) advance_lazy(j);
+}
+
+void NetworkEngine::choose_slots() {
+  const model::Layout& L = net_.layout();
+  std::array<unsigned char, kPlace> want{};
+  if (can_fire_) {
+    // Where each current is heading: T_j = P_j + lambda psi_j syn_j - inh (I relaxes towards it).
+    const model::Drive d = drive_at(t_);
+    const double* I = y_.data() + L.I;
+    net_.rate(I, x_obs_.data());
+    const double inh = L.inh >= 0 ? y_[std::size_t(L.inh)] : 0.0;
+    for (int j = 0; j < kPlace; ++j) {
+      double syn = 0;
+      if (d.lambda != 0.0)
+        for (int m = 0; m < net_.n_neighbours(j); ++m) {
+          const int k = net_.neighbour(j, m);
+          syn += net_.neighbour_weight(j, m) * x_obs_[k] * y_[L.D + k] * y_[L.F + k];
+        }
+      const double T = d.place_input[j] + d.lambda * std::min(y_[L.psi + j], p_.psi_max) * syn - inh;
+      const bool slotted = slot_of_[std::size_t(j)] >= 0;
+      const bool must = enter_[std::size_t(j)] || x_obs_[j] > 0.0 ||
+                        I[j] >= I_entry_ - 1e-12 * (1.0 + std::fabs(I_entry_));
+      want[std::size_t(j)] = must || (slotted ? (I[j] >= I_drop_ || T >= I_drop_) : T >= I_entry_);
+    }
+  }
+  n_slots_ = 0;
+  for (int j = 0; j < kPlace; ++j) {
+    const bool slotted = slot_of_[std::size_t(j)] >= 0;
+    if (want[std::size_t(j)] && !slotted) advance_lazy(j);       // bring it up to date
+    if (!want[std::size_t(j)] && slotted) lazy_t_[std::size_t(j)] = t_;  // current as of now
+    slot_of_[std::size_t(j)] = want[std::size_t(j)] ? n_slots_ : -1;
+    if (want[std::size_t(j)]) slot_cell_[std::size_t(n_slots_++)] = j;
+  }
+  enter_.fill(0);
+  cols_.n = n_slots_;
+  cols_.W = moving() ? cols_.e + n_slots_ * kAction : -1;
+}
+
+void NetworkEngine::pack(double* out) const {
+  const model::Layout& L = net_.layout();
+  std::copy(y_.begin(), y_.begin() + L.head, out);
+  for (int s = 0; s < n_slots_; ++s) {
+    const std::size_t j = std::size_t(slot_cell_[std::size_t(s)]);
+    std::copy_n(y_.begin() + L.e + std::ptrdiff_t(j * kAction), kAction, out + cols_.e + s * kAction);
+    if (cols_.W >= 0)
+      std::copy_n(y_.begin() + L.W + std::ptrdiff_t(j * kAction), kAction, out + cols_.W + s * kAction);
+  }
+}
+
+void NetworkEngine::scatter(const double* y) {
+  const model::Layout& L = net_.layout();
+  if (!cvode_) {
+    const int n = integ_ == full_.get() ? net_.size() : L.W;
+    std::copy(y, y + n, y_.begin());
+    return;
+  }
+  std::copy(y, y + L.head, y_.begin());
+  for (int s = 0; s < n_slots_; ++s) {
+    const std::size_t j = std::size_t(slot_cell_[std::size_t(s)]);
+    std::copy_n(y + cols_.e + s * kAction, kAction, y_.begin() + L.e + std::ptrdiff_t(j * kAction));
+    if (cols_.W >= 0)
+      std::copy_n(y + cols_.W + s * kAction, kAction, y_.begin() + L.W + std::ptrdiff_t(j * kAction));
+  }
+}
+
+void NetworkEngine::restart() {
+  if (cvode_) {
+    astats_.state_seconds += (t_ - last_size_t_) * double(active_sys_->size());
+    astats_.seconds += t_ - last_size_t_;
+    last_size_t_ = t_;
+  }
+  net_.clamp_bounds(y_.data());
+  if (cvode_) choose_slots();
+  update_caps();
+    if (cvode_) {
+    pack(packed_.data());
+    active_->reset(t_, packed_.data());
+    return;
+  }
+  integ_ = drive_.reward != 0.0 ? full_.get() : part_.get();
+  integ_->reset(t_, y_.data());
+}
+
+bool NetworkEngine::process_roots() {
+  const std::vector<int>& found = integ_->roots_found();
+  const model::Layout& L = net_.layout();
+  member_witnesses(y_.data(), members_.data());
+  const double* m = members_.data();
+  // The members that crossed: the one nearest (or past) its threshold, and any within 1e-9 of it
+  // (they would cross within ~1e-9 s).
+  auto crossed = [&](int block, auto&& member_of) {
+    int best = -1;
+    for (int k = 0; k < kPlace; ++k)
+      if (member_of(k) && (best < 0 || m[block * kPlace + k] < m[block * kPlace + best])) best = k;
+    std::array<unsigned char, kPlace> out{};
+    for (int k = 0; k < kPlace; ++k)
+      out[std::size_t(k)] = member_of(k) && (k == best || m[block * kPlace + k] <= 1e-9);
+    return out;
+  };
+  if (found[0] || found[1]) {
+    const auto caps = crossed(0, [&](int k) { return found[0] && !capped_[std::size_t(k)]; });
+    const auto rels = crossed(0, [&](int k) { return found[1] && capped_[std::size_t(k)]; });
+    for (int k = 0; k < kPlace; ++k) {
+      if (caps[std::size_t(k)]) {
+        capped_[std::size_t(k)] = 1;
+        y_[L.psi + k] = p_.psi_max;
+        ++astats_.psi_events;
+      } else if (rels[std::size_t(k)]) {
+        capped_[std::size_t(k)] = 0;
+        ++astats_.psi_events;
+      }
+    }
+  }
+  if (found[2]) {
+    const auto in = crossed(1, [&](int j) { return slot_of_[std::size_t(j)] < 0; });
+    for (int j = 0; j < kPlace; ++j)
+      if (in[std::size_t(j)]) {
+        enter_[std::size_t(j)] = 1;
+        ++astats_.entries;
+      }
+  }
+  if (found[3] && use_clips_ && moving()) {
+    const auto cols = crossed(2, [&](int j) { return slot_of_[std::size_t(j)] >= 0; });
+    for (int j = 0; j < kPlace; ++j) {
+      if (!cols[std::size_t(j)]) continue;
+      for (int i = 0; i < kAction; ++i) {  // free weights at 0 under a downward push are held
+        const int n = j * kAction + i;
+        if (y_[std::size_t(L.W + n)] <= 1e-9 && weight_push(n) < 0.0 && !clipped_[std::size_t(n)]) {
+          ++astats_.clip_events;
+          clipped_[std::size_t(n)] = 1;
+          y_[std::size_t(L.W + n)] = 0.0;
+        }
+      }
+    }
+  }
+  restart();
+  return true;
+}
+
+integrate::Stats NetworkEngine::stats() const {
+  if (cvode_) {
+    integrate::Stats s = active_->stats();
+    s.entries = astats_.entries;
+    s.psi_events = astats_.psi_events;
+    s.clip_events = astats_.clip_events;
+    s.closed_form_clips = astats_.closed_form_clips;
+    s.state_seconds = astats_.state_seconds + (t_ - last_size_t_) * double(active_sys_->size());
+    s.seconds = astats_.seconds + (t_ - last_size_t_);
+    return s;
+  }
+  integrate::Stats s = full_->stats();
+  s += part_->stats();
+  return s;
+}
+
+// ------------------------------------------------------------------------------------------
+// Protocol
+
+void NetworkEngine::start(double t0) {
+  t_ = t0;
+  last_size_t_ = t0;
+  lazy_t_.fill(t0);
+  phase_ = Phase::explore;
+  explore_drive();
+  drive_.rule = model::Rule::explore;
+  const body::Pose p = poses_.pose_at(t0);
+  net_.place_input(p.x, p.y, last_place_.data());
+  restart();
+}
+
+void NetworkEngine::explore_drive() {
+  drive_ = model::Drive{};
+  drive_.place_input = zeros_.data();
+  drive_.y = held_y_.data();
+  drive_.tag = tag_.data();
 }
 
 void NetworkEngine::project(double* y) const {
@@ -276,13 +493,9 @@ NetworkEngine::Stop NetworkEngine::advance(double target, double horizon) {
       const double stop = std::min(horizon, t_int);
       const integrate::Advance r = integ_->advance(goal, std::max(stop, goal));
       t_ = integ_->t();
-      std::copy(integ_->y(), integ_->y() + std::size_t(integ_size()), y_.begin());
+      scatter(integ_->y());
       if (r == integrate::Advance::root) {
-        if (!use_caps_) {
-          found_ = integ_->roots_found();
-          return Stop::root;
-        }
-        if (process_cap_roots(*integ_)) return Stop::root;
+        process_roots();
         continue;
       }
     }
@@ -306,11 +519,11 @@ void NetworkEngine::set_goal_rule_before_injection() {
 }
 
 void NetworkEngine::begin_reward() {
-  check_finite("reward onset");
+  check_finite("reward onset");  // (synced)
   const model::Layout& L = net_.layout();
   // Tag T = tag sgn(e(t_on)), sgn(0) = 0.
   const double* e = y_.data() + L.e;
-  for (int n = 0; n < kSyn; ++n) tag_[n] = e[n] > 0 ? p_.tag : (e[n] < 0 ? -p_.tag : 0.0);
+  for (int n = 0; n < kSyn; ++n) tag_[std::size_t(n)] = e[n] > 0 ? p_.tag : (e[n] < 0 ? -p_.tag : 0.0);
   const body::Pose pose = poses_.pose_at(t_);
   net_.place_input(pose.x, pose.y, injection_.data());
   last_place_ = injection_;
@@ -335,6 +548,7 @@ void NetworkEngine::begin_reward() {
 
 void NetworkEngine::process_internal() {
   if (phase_ == Phase::wall_running) {
+    sync();  // the closed-form columns under R = -1, up to the end
     phase_ = Phase::explore;
     drive_.reward = 0.0;
     log("wall_end");
@@ -363,6 +577,7 @@ void NetworkEngine::process_internal() {
     }
   }
   if (reached(t_, t_end_)) {
+    sync();  // the closed-form columns under R = +1, up to the end
     phase_ = Phase::explore;
     explore_drive();
     t_inj_on_ = t_inj_off_ = t_end_ = kInf;
@@ -372,7 +587,7 @@ void NetworkEngine::process_internal() {
 }
 
 void NetworkEngine::begin_wall() {
-  check_finite("wall");
+  check_finite("wall");  // (synced)
   log("wall");
   if (p_.wall_network == model::WallNetwork::running) {
     phase_ = Phase::wall_running;
@@ -384,37 +599,53 @@ void NetworkEngine::begin_wall() {
   }
   // Published: W flows with e frozen for wall_duration (the loop is frozen: virtual time), then
   // e and psi reset, and the network holds until the manoeuvre ends.
-  const double t_wall = t_;
   if (p_.wall_reward_duration > 0) {
     project_weights_unit();
-    const model::Drive saved = drive_;
-    drive_.frozen = true;
-    drive_.reward = -1.0;
-    const Phase saved_phase = phase_;
-    phase_ = Phase::hold;  // no pose input
-    t_ = 0.0;
-    net_.clamp_bounds(y_.data());
-    update_caps();
-    full_->reset(0.0, y_.data());
-    while (t_ < p_.wall_reward_duration) {
-      const integrate::Advance r = full_->advance(p_.wall_reward_duration, p_.wall_reward_duration);
-      t_ = full_->t();
-      std::copy(full_->y(), full_->y() + y_.size(), y_.begin());
-      if (r != integrate::Advance::root) break;
-      process_cap_roots(*full_);
-    }
-    drive_ = saved;
-    phase_ = saved_phase;
+    if (cvode_) wall_flow_closed_form();
+    else wall_flow_euler();
   }
-  t_ = t_wall;
   drive_.reward = 0.0;
   drive_.frozen = true;
   phase_ = Phase::hold;
   reset_psi_elig("wall_reset");
 }
 
+// e frozen: every column's push is constant, so each follows its great circle for A = duration.
+void NetworkEngine::wall_flow_closed_form() {
+  const model::Layout& L = net_.layout();
+  const double k = -p_.eta / (p_.sigma * p_.sigma);  // R = -1
+  for (int j = 0; j < kPlace; ++j) {
+    const double* e = y_.data() + L.e + std::size_t(j) * kAction;
+    double* w = y_.data() + L.W + std::size_t(j) * kAction;
+    for (int i = 0; i < kAction; ++i) v_buf_[std::size_t(i)] = k * e[i];
+    if (p_.weight_norm == model::WeightNorm::l2_clip)
+      astats_.closed_form_clips += model::flow_column_l2(w, v_buf_.data(), p_.wall_reward_duration);
+    else
+      model::flow_column_l1(w, v_buf_.data(), p_.wall_reward_duration);
+  }
+}
+
+// Plain Euler: the same flow on Euler's grid over the virtual time [0, duration].
+void NetworkEngine::wall_flow_euler() {
+  const double t_wall = t_;
+  const model::Drive saved = drive_;
+  drive_.frozen = true;
+  drive_.reward = -1.0;
+  const Phase saved_phase = phase_;
+  phase_ = Phase::hold;  // no pose input
+  net_.clamp_bounds(y_.data());
+  integ_ = full_.get();
+  full_->reset(0.0, y_.data());
+  full_->advance(p_.wall_reward_duration, p_.wall_reward_duration);
+  std::copy(full_->y(), full_->y() + y_.size(), y_.begin());
+  drive_ = saved;
+  phase_ = saved_phase;
+  t_ = t_wall;
+}
+
 void NetworkEngine::end_hold() {
   if (phase_ != Phase::hold) return;
+  lazy_t_.fill(t_);  // nothing moved while held
   phase_ = Phase::explore;
   explore_drive();
   log("wall_end");
@@ -422,14 +653,17 @@ void NetworkEngine::end_hold() {
 }
 
 void NetworkEngine::reset_psi_elig(const char* why) {
+  sync();
   const model::Layout& L = net_.layout();
   std::fill(y_.begin() + L.psi, y_.begin() + L.psi + kPlace, p_.psi_ss);
   std::fill(y_.begin() + L.e, y_.begin() + L.e + kSyn, 0.0);
+  lazy_t_.fill(t_);
   if (why) log(why);
   if (phase_ != Phase::hold) restart();
 }
 
 void NetworkEngine::trial_reset() {
+  sync();
   const model::Layout& L = net_.layout();
   if (p_.trial_reset == model::TrialReset::all) {
     std::vector<double> W(y_.begin() + L.W, y_.begin() + L.W + kSyn);
@@ -452,12 +686,21 @@ void NetworkEngine::pose_jumped() {
   if (phase_ != Phase::hold) restart();
 }
 
-void NetworkEngine::set_weights(const double* W) {
-  std::copy(W, W + kSyn, y_.begin() + net_.layout().W);
-  restart();
+// ------------------------------------------------------------------------------------------
+// Observation
+
+const double* NetworkEngine::weights() {
+  sync();
+  return y_.data() + net_.layout().W;
+}
+
+const double* NetworkEngine::eligibility() {
+  sync();
+  return y_.data() + net_.layout().e;
 }
 
 const double* NetworkEngine::ytilde_now() {
+  // The firing cells are slotted, so their weights in y_ are current.
   net_.rate(y_.data() + net_.layout().I, x_obs_.data());
   net_.collect_active(x_obs_.data(), ws_);
   net_.action_mean(y_.data() + net_.layout().W, x_obs_.data(), ws_, yt_obs_.data());
@@ -481,30 +724,30 @@ const Observation& NetworkEngine::observe() {
       std::array<double, kAction> yrep;
       net_.action_replay(s + L.W, tag_.data(), x, ws_, yrep.data());
       for (int i = 0; i < kAction; ++i)
-        y_obs_[i] = drive_.rule == model::Rule::replay_absolute ? yt_obs_[i] + yrep[i] : yrep[i];
+        y_obs_[std::size_t(i)] = drive_.rule == model::Rule::replay_absolute ? yt_obs_[std::size_t(i)] + yrep[std::size_t(i)]
+                                                                             : yrep[std::size_t(i)];
     }
   }
   obs_.t = t_;
   obs_.I = s + L.I;
   obs_.x = x;
-  for (int k = 0; k < kPlace; ++k) psi_obs_[k] = std::min(s[L.psi + k], p_.psi_max);
+  for (int k = 0; k < kPlace; ++k) psi_obs_[std::size_t(k)] = std::min(s[L.psi + k], p_.psi_max);
   obs_.psi = psi_obs_.data();
   obs_.D = s + L.D;
   obs_.F = s + L.F;
   obs_.place_input = last_place_.data();
   obs_.ytilde = yt_obs_.data();
   obs_.y = y_obs_.data();
-  obs_.e = s + L.e;
-  obs_.W = s + L.W;
   // Cheap guard at every observation: the place-cell block and y~ (which reads W).
-  for (int k = 0; k < net_.layout().head; ++k)
+  for (int k = 0; k < L.head; ++k)
     if (!std::isfinite(s[k])) check_finite("observation");
   for (int i = 0; i < kAction; ++i)
-    if (!std::isfinite(yt_obs_[i])) check_finite("observation");
+    if (!std::isfinite(yt_obs_[std::size_t(i)])) check_finite("observation");
   return obs_;
 }
 
-void NetworkEngine::check_finite(const char* where) const {
+void NetworkEngine::check_finite(const char* where) {
+  sync();
   for (std::size_t i = 0; i < y_.size(); ++i) {
     if (!std::isfinite(y_[i])) {
       std::ostringstream os;

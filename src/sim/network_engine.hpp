@@ -18,6 +18,16 @@
 // weight-moving phase begins (the published first update normalises), and the flow keeps it
 // there to integration accuracy. psi <= psi_max and D, F in [0, 1] hold for the flow itself;
 // Euler projects after each step.
+//
+// Only what moves is integrated (CVODE). A synapse column whose place cell is silent evolves in
+// closed form: its eligibility decays as exp(-t/tau_e) and its weights follow the great-circle
+// solution of the projected flow (model/weight_flow.hpp); nothing else reads it. CVODE
+// integrates the place-cell block and the "slotted" columns - cells that fire or are close to
+// firing - and each silent cell has an entry witness (I_j reaching epsilon - margin) that slots
+// its column, brought up to date, before it can fire. The closed-form columns are brought up to
+// date lazily: when slotted, at a change of the drive, and when observed. The published wall
+// flow (e frozen) is solved in closed form for every column. Plain Euler integrates the full
+// state as before.
 #pragma once
 
 #include <array>
@@ -39,16 +49,6 @@ struct EngineEvent {
   std::string name;
 };
 
-// Pose-dependent event witnesses (the closed loop's goal and wall); inactive witnesses should
-// return a constant non-zero value.
-class Witness {
- public:
-  virtual ~Witness() = default;
-  virtual int count() const = 0;
-  virtual void values(double t, const body::Pose& pose, double* g) const = 0;
-  virtual std::vector<int> directions() const = 0;
-};
-
 struct Observation {
   double t = 0;
   const double* I = nullptr;            // (100) A
@@ -59,24 +59,14 @@ struct Observation {
   const double* place_input = nullptr;  // (100) A, last exploration value during the reward
   const double* ytilde = nullptr;       // (72)
   const double* y = nullptr;            // (72) the y of the eligibility (y - y~ = target at the goal)
-  const double* e = nullptr;            // (72 x 100) column-major
-  const double* W = nullptr;            // (72 x 100) column-major
 };
 
-class NetworkEngine final : public integrate::System {
+class NetworkEngine {
  public:
-  NetworkEngine(const model::Network& net, const double* W0, const PoseSource& poses,
-                const Witness* witness = nullptr);
-  ~NetworkEngine() override;
-
-  // integrate::System
-  int size() const override { return net_.size(); }
-  void rhs(double t, const double* y, double* ydot) override;
-  int n_roots() const override { return n_witness_ + (use_caps_ ? 2 * model::kPlace : 0); }
-  void roots(double t, const double* y, double* g) override;
-  std::vector<int> root_directions() const override;
-  void jacobian_diagonal(double t, const double* y, double* diag) override;
-  std::string component_name(int i) const override;
+  NetworkEngine(const model::Network& net, const double* W0, const PoseSource& poses);
+  ~NetworkEngine();
+  NetworkEngine(const NetworkEngine&) = delete;
+  NetworkEngine& operator=(const NetworkEngine&) = delete;
 
   void start(double t0);
   double t() const { return t_; }
@@ -84,13 +74,11 @@ class NetworkEngine final : public integrate::System {
   // Next time the engine itself switches the drive (injection, end of reward or wall), or inf.
   double next_internal_time() const;
 
-  enum class Stop { reached, internal, root };
+  enum class Stop { reached, internal };
   // Integrate towards `target`, never stepping past `horizon` (the caller's next discontinuity:
   // end of the known pose, a decision, a trajectory row that changes the reward). Stops early at
-  // an internal switch (processed before returning) or a witness root (not processed).
+  // an internal switch (processed before returning).
   Stop advance(double target, double horizon);
-  // Which witness roots fired at the last Stop::root (size = the witness count).
-  const std::vector<int>& roots_found() const { return found_; }
 
   // Mode changes at the current time (each re-initialises the integrator).
   void begin_reward();
@@ -99,65 +87,104 @@ class NetworkEngine final : public integrate::System {
   void reset_psi_elig(const char* why);
   void trial_reset();
   void set_held_y(const double* y);  // learn.exploration_y = sample: the decision's action values
-  void pose_jumped();                 // the pose source jumped (new start): restart the integrator
-  void set_weights(const double* W);  // e.g. loaded; restarts the integrator
+  void pose_jumped();                 // the pose source jumped (a new start): restart the integrator
 
-  // Observables at t(), computed from the state.
+  // Observables at t(), computed from the state (e and W: call sync() first or use weights()).
   const Observation& observe();
+  // Brings every closed-form column up to t(): afterwards state(), e and W are all current.
+  void sync();
   const double* state() const { return y_.data(); }
-  const double* weights() const { return y_.data() + net_.layout().W; }
-  const double* eligibility() const { return y_.data() + net_.layout().e; }
+  const double* weights();      // synced
+  const double* eligibility();  // synced
   // Noise-free action means at t() (for decisions).
   const double* ytilde_now();
   std::vector<EngineEvent>& events() { return events_; }
   integrate::Stats stats() const;
   std::string integrator_name() const { return integ_->name(); }
-  // Throws NumericalError naming the first non-finite component (full state).
-  void check_finite(const char* where) const;
+  // Throws NumericalError naming the first non-finite component (full state, synced).
+  void check_finite(const char* where);
 
  private:
-  void restart();  // reset the integrator at (t_, y_)
+  class FullSystem;
+  class PrefixSystem;
+  class ActiveSystem;
+  friend class FullSystem;
+  friend class PrefixSystem;
+  friend class ActiveSystem;
+
+  // ---- the integrated system
+  void restart();             // reset the integrator at (t_, y_)
+  void scatter(const double* y);  // integrator state -> y_
+  bool moving() const { return drive_.reward != 0.0 && !drive_.frozen; }
+  model::Drive drive_at(double t);  // the segment's drive with the pose-dependent inputs at t
+  void rhs_full(double t, const double* y, double* ydot);
+  void rhs_prefix(double t, const double* y, double* ydot);
+  void rhs_active(double t, const double* y, double* ydot);
+  void roots(double t, const double* y, double* g);  // CVODE: psi caps, entries, clips
+  void member_witnesses(const double* y, double* g) const;  // per cell / column (3 x 100)
+  double column_witness(const double* y, int slot) const;
+  double psi_witness(const double* y, int cell) const;
+  int n_roots() const { return use_caps_ ? 4 : 0; }
+  std::string component_name(int i) const;          // of the full layout
+  std::string active_component_name(int i) const;   // of the active-set layout
+  bool process_roots();  // caps, clips, entries that fired at the last root return; restarts
+
+  // ---- the active set (CVODE)
+  void choose_slots();          // at a restart: which columns CVODE integrates
+  void advance_lazy(int j);     // closed-form column j up to t_
+  void pack(double* out) const; // y_ -> active-set state
+
+  // ---- protocol
   void explore_drive();  // the drive of exploration: R = 0, lambda = 0, the held y
   void project_weights_unit();
   void project(double* y) const;
   static void project_tramp(void* ctx, double* y) { static_cast<NetworkEngine*>(ctx)->project(y); }
   void process_internal();
   void set_goal_rule_before_injection();
+  void wall_flow_closed_form();
+  void wall_flow_euler();
   void log(const char* name) { events_.push_back({t_, name}); }
   void update_caps();       // which cells sit at psi_max with a positive drive; which weights sit at 0
-  double weight_push(int n, const double* y) const;  // k e_n: the unprojected push on weight n
-  // Toggles the caps and clips that fired in `in` and restarts it; true if a witness root fired.
-  bool process_cap_roots(integrate::Integrator& in);
+  double weight_push(int n) const;  // k e_n: the unprojected push on weight n (full layout)
 
   const model::Network& net_;
   const model::Params& p_;
   const PoseSource& poses_;
-  const Witness* witness_;
-  int n_witness_ = 0;
+  const bool cvode_;
   // psi <= psi_max under CVODE: each cell's cap is an event (psi reaches psi_max while rising:
   // hold it there; its drive turns negative: release), so no step passes the cap.
   bool use_caps_ = false;
   std::array<unsigned char, model::kPlace> capped_{};
   // w >= 0 under CVODE (l2_clip, weight-moving phases): a weight reaching 0 under a negative
-  // push is held at exactly 0 (an event per column: the smallest free weight reaches 0), and
-  // released when the push turns positive.
+  // push is held at exactly 0 (an event: the smallest free weight reaches 0), and released by
+  // the right-hand side when its push turns positive.
   bool use_clips_ = false;
   std::vector<unsigned char> clipped_;
-  std::vector<int> found_;
-  // Two integrators over one state: the full system while the weights move (R != 0), and the
-  // prefix before W otherwise (dW/dt = 0 exactly; W is then a constant input), which halves
-  // the vector traffic of exploration. integ_ points at the one in use.
-  class Prefix;
-  std::unique_ptr<Prefix> prefix_sys_;
-  std::unique_ptr<integrate::Integrator> full_, part_;
+
+  // Euler: two integrators over one state: the full system while the weights move (R != 0),
+  // and the prefix before W otherwise (dW/dt = 0 exactly; W is then a constant input).
+  // CVODE: one integrator over the active set, whose length changes at restarts.
+  std::unique_ptr<FullSystem> full_sys_;
+  std::unique_ptr<PrefixSystem> prefix_sys_;
+  std::unique_ptr<ActiveSystem> active_sys_;
+  std::unique_ptr<integrate::Integrator> full_, part_, active_;
   integrate::Integrator* integ_ = nullptr;
-  void rhs_prefix(double t, const double* y, double* ydot);
-  model::Drive drive_at(double t);  // the segment's drive with the pose-dependent inputs at t
-  int integ_size() const { return integ_ == full_.get() ? net_.size() : net_.layout().W; }
-  std::vector<double> diag_scratch_;
-  std::vector<double> y_;
+  std::vector<double> y_;  // the full state (closed-form columns as of lazy_t_)
   double t_ = 0;
   Phase phase_ = Phase::explore;
+
+  // Active set (CVODE).
+  int n_slots_ = 0;
+  std::array<int, model::kPlace> slot_cell_{};  // slot -> cell, ascending
+  std::array<int, model::kPlace> slot_of_{};    // cell -> slot or -1
+  std::array<double, model::kPlace> lazy_t_{};  // time of an unslotted column's stored e, W
+  std::array<unsigned char, model::kPlace> enter_{};  // entry witnesses that fired
+  model::ColumnMap cols_;
+  std::vector<double> packed_;
+  double I_entry_ = 0, I_drop_ = 0;  // entry and exit thresholds of a column (A)
+  bool can_fire_ = true;              // alpha > 0
+  integrate::Stats astats_;  // the active-set counters
+  double last_size_t_ = 0;
 
   // Drive of the current segment.
   model::Drive drive_;
@@ -174,10 +201,13 @@ class NetworkEngine final : public integrate::System {
 
   // Scratch (no allocation in rhs).
   model::Workspace ws_;
+  std::vector<double> diag_scratch_;
   std::array<double, model::kPlace> place_buf_{};
   std::array<double, model::kAction> y_buf_{};
   std::array<double, model::kAction> y_obs_{}, yt_obs_{};
   std::array<double, model::kPlace> x_obs_{}, psi_obs_{};
+  std::array<double, model::kAction> v_buf_{};
+  std::array<double, 3 * model::kPlace> members_{};
   Observation obs_;
   std::vector<EngineEvent> events_;
 };

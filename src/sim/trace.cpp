@@ -225,8 +225,10 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
       ++res.samples;
       ++k;
       const double next = t0 + double(k) * spec.sample_dt;
-      snaps.after_sample(t, next <= t_end + eps_of(t_end) ? next : kInf,
-                         [&](std::size_t idx, double tsnap) { sink.snapshot(idx, tsnap, o.W, o.e); });
+      snaps.after_sample(t, next <= t_end + eps_of(t_end) ? next : kInf, [&](std::size_t idx, double tsnap) {
+        const double* W = eng.weights();  // (brings the closed-form columns up to date)
+        sink.snapshot(idx, tsnap, W, eng.eligibility());
+      });
     }
     if (t >= t_end - eps_of(t_end) && t0 + double(k) * spec.sample_dt > t_end + eps_of(t_end)) break;
   }
