@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <cmath>
 #include <exception>
+#include <functional>
 #include <numeric>
 #include <sstream>
 
@@ -58,6 +59,107 @@ Options options_from(const model::Params& p) {
 
 namespace {
 
+// The fixed-point iteration of CVODE's Adams corrector, ycor <- G(ycor) = gamma f(t, ypred + ycor)
+// - rl1 zn1, with SUNDIALS' convergence test (CVODE's own, called back), in two passes over the
+// state per iteration instead of seven: y = ypred + ycor; then G, the change and the new
+// iterate in one fused loop. The mathematics is that of SUNNonlinSol_FixedPoint without
+// acceleration; CVODE's counters (iterations, convergence failures) are kept.
+struct FusedFixedPoint {
+  SUNNonlinSolSysFn sys = nullptr;  // CVODE's (unused: the map is evaluated here)
+  SUNNonlinSolConvTestFn ctest = nullptr;
+  void* ctest_data = nullptr;
+  int maxiters = 3, curiter = 0;
+  long niters = 0, nconvfails = 0;
+  // Set by the integrator:
+  std::function<int(double, N_Vector, N_Vector)> rhs;  // f(t, y) -> out; 0 ok, <0 failure
+  N_Vector y = nullptr, f = nullptr, delta = nullptr;
+  long rhs_evals = 0;
+
+  static FusedFixedPoint* of(SUNNonlinearSolver nls) { return static_cast<FusedFixedPoint*>(nls->content); }
+
+  static int solve(SUNNonlinearSolver nls, N_Vector, N_Vector ycor, N_Vector w, sunrealtype tol, sunbooleantype,
+                   void* mem) {
+    FusedFixedPoint* fp = of(nls);
+    sunrealtype tcur = 0, gamma = 0, rl1 = 0;
+    N_Vector ypred = nullptr, yn = nullptr, fn = nullptr, zn1 = nullptr;
+    void* ud = nullptr;
+    if (CVodeGetNonlinearSystemData(mem, &tcur, &ypred, &yn, &fn, &gamma, &rl1, &zn1, &ud) != CV_SUCCESS)
+      return SUN_NLS_MEM_NULL;
+    fp->niters = 0;
+    fp->nconvfails = 0;
+    const sunindextype n = N_VGetLength(ycor);
+    for (fp->curiter = 0; fp->curiter < fp->maxiters; ++fp->curiter) {
+      N_VLinearSum(1.0, ypred, 1.0, ycor, fp->y);
+      const int r = fp->rhs(tcur, fp->y, fp->f);
+      ++fp->rhs_evals;
+      if (r != 0) return CV_RHSFUNC_FAIL;
+      const double* fd = vector_data(fp->f);
+      const double* z1 = vector_data(zn1);
+      double* yc = vector_data(ycor);
+      double* dd = vector_data(fp->delta);
+#pragma omp simd
+      for (sunindextype i = 0; i < n; ++i) {
+        const double g = gamma * fd[i] - rl1 * z1[i];
+        dd[i] = g - yc[i];
+        yc[i] = g;
+      }
+      ++fp->niters;
+      const int t = fp->ctest(nls, ycor, fp->delta, tol, w, fp->ctest_data);
+      if (t == SUN_NLS_SUCCESS) return SUN_NLS_SUCCESS;
+      if (t != SUN_NLS_CONTINUE) {
+        ++fp->nconvfails;
+        return t;
+      }
+    }
+    ++fp->nconvfails;
+    return SUN_NLS_CONV_RECVR;
+  }
+
+  static SUNNonlinearSolver make(SUNContext ctx, FusedFixedPoint* fp) {
+    SUNNonlinearSolver nls = SUNNonlinSolNewEmpty(ctx);
+    if (!nls) return nullptr;
+    nls->content = fp;
+    nls->ops->gettype = [](SUNNonlinearSolver) { return SUNNONLINEARSOLVER_FIXEDPOINT; };
+    nls->ops->initialize = [](SUNNonlinearSolver s) {
+      of(s)->niters = 0;
+      of(s)->nconvfails = 0;
+      return int(SUN_NLS_SUCCESS);
+    };
+    nls->ops->solve = solve;
+    nls->ops->free = [](SUNNonlinearSolver s) {
+      s->content = nullptr;  // owned by the integrator
+      SUNNonlinSolFreeEmpty(s);
+      return int(SUN_NLS_SUCCESS);
+    };
+    nls->ops->setsysfn = [](SUNNonlinearSolver s, SUNNonlinSolSysFn fn) {
+      of(s)->sys = fn;
+      return int(SUN_NLS_SUCCESS);
+    };
+    nls->ops->setctestfn = [](SUNNonlinearSolver s, SUNNonlinSolConvTestFn fn, void* data) {
+      of(s)->ctest = fn;
+      of(s)->ctest_data = data;
+      return int(SUN_NLS_SUCCESS);
+    };
+    nls->ops->setmaxiters = [](SUNNonlinearSolver s, int m) {
+      of(s)->maxiters = m;
+      return int(SUN_NLS_SUCCESS);
+    };
+    nls->ops->getnumiters = [](SUNNonlinearSolver s, long* v) {
+      *v = of(s)->niters;
+      return int(SUN_NLS_SUCCESS);
+    };
+    nls->ops->getcuriter = [](SUNNonlinearSolver s, int* v) {
+      *v = of(s)->curiter;
+      return int(SUN_NLS_SUCCESS);
+    };
+    nls->ops->getnumconvfails = [](SUNNonlinearSolver s, long* v) {
+      *v = of(s)->nconvfails;
+      return int(SUN_NLS_SUCCESS);
+    };
+    return nls;
+  }
+};
+
 class Cvode final : public Integrator {
  public:
   Cvode(System& sys, const Options& opt) : sys_(sys), opt_(opt), n_(sys.size()) {
@@ -75,6 +177,8 @@ class Cvode final : public Integrator {
   ~Cvode() override {
     if (mem_) CVodeFree(&mem_);
     if (nls_) SUNNonlinSolFree(nls_);
+    for (N_Vector v : {fp_.y, fp_.f, fp_.delta})
+      if (v) N_VDestroy(v);
     if (ls_) SUNLinSolFree(ls_);
     if (pinv_) N_VDestroy(pinv_);
     if (yout_) N_VDestroy(yout_);
@@ -150,6 +254,22 @@ class Cvode final : public Integrator {
     }
   }
 
+  static int ewt_tramp(N_Vector y, N_Vector w, void* ud) {
+    const auto* self = static_cast<const Cvode*>(ud);
+    const double* yd = vector_data(y);
+    double* wd = vector_data(w);
+    const double rtol = self->opt_.rtol, atol = self->opt_.atol;
+    const int n = self->n_;
+    double lo = 1.0;
+#pragma omp simd reduction(min : lo)
+    for (int i = 0; i < n; ++i) {
+      const double d = rtol * std::fabs(yd[i]) + atol;
+      lo = std::min(lo, d);
+      wd[i] = 1.0 / d;
+    }
+    return lo > 0.0 ? 0 : -1;
+  }
+
   static int root_tramp(sunrealtype t, N_Vector y, sunrealtype* g, void* ud) {
     auto* self = static_cast<Cvode*>(ud);
     try {
@@ -186,13 +306,20 @@ class Cvode final : public Integrator {
     if (!mem_) throw NumericalError("CVodeCreate failed");
     check(CVodeInit(mem_, rhs_tramp, t0, y_), "CVodeInit");
     check(CVodeSetUserData(mem_, this), "CVodeSetUserData");
-    check(CVodeSStolerances(mem_, opt_.rtol, opt_.atol), "CVodeSStolerances");
+    // Scalar tolerances, ewt_i = 1 / (rtol |y_i| + atol), computed in one pass (CVODE's own
+    // version makes four: abs, scale, add, invert).
+    check(CVodeWFtolerances(mem_, ewt_tramp), "CVodeWFtolerances");
     check(CVodeSetMaxNumSteps(mem_, opt_.max_steps), "CVodeSetMaxNumSteps");
     if (opt_.max_step > 0) check(CVodeSetMaxStep(mem_, opt_.max_step), "CVodeSetMaxStep");
     if (opt_.max_order > 0) check(CVodeSetMaxOrd(mem_, opt_.max_order), "CVodeSetMaxOrd");
     if (opt_.method == model::Method::adams) {
-      nls_ = SUNNonlinSol_FixedPoint(y_, 0, ctx_);
-      if (!nls_) throw NumericalError("SUNNonlinSol_FixedPoint failed");
+      fp_.y = N_VClone(y_);
+      fp_.f = N_VClone(y_);
+      fp_.delta = N_VClone(y_);
+      if (!fp_.y || !fp_.f || !fp_.delta) throw NumericalError("cannot allocate the fixed-point vectors");
+      fp_.rhs = [this](double t, N_Vector y, N_Vector f) { return rhs_tramp(t, y, f, this); };
+      nls_ = FusedFixedPoint::make(ctx_, &fp_);
+      if (!nls_) throw NumericalError("cannot create the fixed-point solver");
       check(CVodeSetNonlinearSolver(mem_, nls_), "CVodeSetNonlinearSolver");
     } else {
       const bool jacobi = opt_.precond == model::Precond::jacobi;
@@ -218,7 +345,7 @@ class Cvode final : public Integrator {
     Stats s;
     long v = 0;
     CVodeGetNumSteps(mem_, &v); s.steps = v;
-    CVodeGetNumRhsEvals(mem_, &v); s.rhs_evals = v;
+    CVodeGetNumRhsEvals(mem_, &v); s.rhs_evals = v + fp_.rhs_evals - fp_base_evals_;
     CVodeGetNumErrTestFails(mem_, &v); s.error_test_failures = v;
     CVodeGetNumNonlinSolvIters(mem_, &v); s.nonlinear_iterations = v;
     CVodeGetNumNonlinSolvConvFails(mem_, &v); s.nonlinear_failures = v;
@@ -233,7 +360,10 @@ class Cvode final : public Integrator {
   }
 
   // CVodeReInit zeroes the counters: keep what was counted so far.
-  void accumulate() { done_ += current(); }
+  void accumulate() {
+    done_ += current();
+    fp_base_evals_ = fp_.rhs_evals;
+  }
 
   void check(int flag, const char* what) const {
     if (flag < 0) {
@@ -277,6 +407,8 @@ class Cvode final : public Integrator {
   N_Vector pinv_ = nullptr;
   void* mem_ = nullptr;
   SUNNonlinearSolver nls_ = nullptr;
+  FusedFixedPoint fp_;
+  long fp_base_evals_ = 0;  // fp_.rhs_evals at the last CVodeReInit (which zeroes CVODE's counters)
   SUNLinearSolver ls_ = nullptr;
   SharedLength shared_;
   std::vector<int> found_;
