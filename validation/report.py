@@ -40,12 +40,17 @@ def main(v):
         rows = list(csv.DictReader(open(os.path.join(d, "accuracy.csv"))))
         info = json.load(open(os.path.join(d, "accuracy.json")))
         w("## 1. Accuracy, %s preset\n" % preset)
-        w("Path: `validation/trajectories/accuracy.csv` (exploration, a wall hit at %.2f s, a goal arrival at "
-          "%.2f s with replay). Reference: CVODE rtol 1e-10 (atol 1e-12); against rtol 1e-11 it differs by %.1e "
+        man = json.load(open(os.path.join(d, "manifest.json")))
+        path = os.path.relpath(man["trajectory"], ROOT) if os.path.isabs(man["trajectory"]) else man["trajectory"]
+        events = ", ".join(["a wall hit at %.2f s" % t for t in info["wall_onsets_s"]] +
+                           ["a goal arrival at %.2f s" % t for t in info["reward_onsets_s"]] +
+                           ["a new start (pose jump) at %.2f s" % t for t in info["pose_jumps_s"]])
+        w("Path: `%s` (%s). Reference: CVODE rtol 1e-10 (atol 1e-12); against rtol 1e-11 it differs by %.1e "
           "(largest block). Errors: relative L2 norm of each state block against the reference, the largest over "
-          "the comparison times %s s; ΔW: the weight change of the reward period (W 0.1 s before arrival to "
-          "1.9 s after).\n" % (info["wall_s"], info["reward_onset_s"], info["reference_vs_tighter_max_block_error"],
-                                ", ".join(info["comparison_times_s"])))
+          "the comparison times %s s (around every event and inside long stretches, over the whole path); ΔW: the "
+          "weight change of a reward period (W 0.1 s before arrival to 1.9 s after), the largest over the periods.\n"
+          % (path, events, info["reference_vs_tighter_max_block_error"],
+             ", ".join("%g" % t for t in info["comparison_times_s"])))
         w("| method | dt or rtol | wall (s) | steps | " + " | ".join(BLOCKS) + " | ΔW |\n|---|---|---|---|" + "---|" * 8)
         for r in rows:
             if r["method"] == "reference":

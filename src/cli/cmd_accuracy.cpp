@@ -15,8 +15,8 @@ int cmd_accuracy(int argc, char** argv) {
   po::options_description desc("accuracy options");
   desc.add_options()
       ("out", po::value<std::string>(), "output directory")
-      ("trajectory", po::value<std::string>()->default_value(std::string(REVREPLAY_SOURCE_DIR) + "/validation/trajectories/accuracy.csv"),
-       "trajectory CSV (default: exploration, a wall hit and a goal visit with replay)")
+      ("trajectory", po::value<std::string>()->default_value(std::string(REVREPLAY_SOURCE_DIR) + "/validation/trajectories/winding_two_goals.csv"),
+       "trajectory CSV (default: a winding path with a wall hit, two goal visits with replay and a new start)")
       ("seed", po::value<unsigned long long>()->default_value(1), "seed of the initial weights")
       ("dts", po::value<std::string>()->default_value("0.02,0.01,0.005,0.002,0.001,0.0005,0.0001"), "Euler steps (s)")
       ("rtols", po::value<std::string>()->default_value("1e-3,1e-4,1e-5,1e-6,1e-7,1e-8,1e-9"), "CVODE tolerances")
@@ -74,16 +74,11 @@ int cmd_accuracy(int argc, char** argv) {
     csv += "\n";
   }
   io::write_text(out + "/accuracy.csv", csv);
-  std::vector<std::string> times;
-  for (double t : r.times) {
-    std::string s;
-    io::append_number(s, t);
-    times.push_back(s);
-  }
   io::Json j;
-  j.strings("comparison_times_s", times)
-      .num("reward_onset_s", r.t_reward)
-      .num("wall_s", r.t_wall)
+  j.numbers("comparison_times_s", r.times)
+      .numbers("reward_onsets_s", r.reward_onsets)
+      .numbers("wall_onsets_s", r.wall_onsets)
+      .numbers("pose_jumps_s", r.pose_jumps)
       .num("reference_rtol", spec.ref_rtol)
       .num("reference_vs_tighter_max_block_error", r.reference_vs_tighter)
       .num("euler_plain_fitted_order", r.euler_order)

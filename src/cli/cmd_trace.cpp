@@ -143,6 +143,7 @@ int cmd_trace(int argc, char** argv) {
   run.str("integrator", res.integrator)
       .raw("integrator_stats", io::stats_json(res.stats))
       .integer("samples", res.samples)
+      .integer("pose_jumps", res.pose_jumps)
       .num("sample_dt", spec.sample_dt)
       .num("simulated_seconds", simulated)
       .num("exploration_seconds", res.explore_seconds)

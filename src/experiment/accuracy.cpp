@@ -85,40 +85,80 @@ double fit_slope(const std::vector<double>& x, const std::vector<double>& y) {
 
 }  // namespace
 
+namespace {
+
+// The comparison times (on the grid `g` from t0) and the reward periods' (before, after) times.
+void choose_times(const std::vector<sim::TrajectoryRow>& rows, const std::vector<std::size_t>& jumps, double g,
+                  AccuracyResult& res, std::vector<std::pair<double, double>>& periods) {
+  const double t0 = rows.front().t, t_end = rows.back().t;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const int prev = k ? rows[k - 1].reward : 0;
+    if (rows[k].reward < 0 && prev >= 0) res.wall_onsets.push_back(rows[k].t);
+    if (rows[k].reward > 0 && prev <= 0) res.reward_onsets.push_back(rows[k].t);
+  }
+  for (std::size_t k : jumps) res.pose_jumps.push_back(rows[k].t);
+  auto on_grid = [&](double t) { return t0 + std::floor((t - t0) / g + 1e-9) * g; };
+  std::vector<double> cand, events;
+  for (double t : res.wall_onsets) cand.push_back(t - 0.1);
+  for (double t : res.reward_onsets) {
+    for (double d : {-0.1, 1.0, 1.5, 1.9}) cand.push_back(t + d);
+    periods.emplace_back(on_grid(t - 0.1), on_grid(std::min(t + 1.9, t_end)));
+  }
+  for (double t : res.pose_jumps) {
+    cand.push_back(t - 0.1);
+    cand.push_back(t + 0.5);
+  }
+  events.insert(events.end(), res.wall_onsets.begin(), res.wall_onsets.end());
+  events.insert(events.end(), res.reward_onsets.begin(), res.reward_onsets.end());
+  events.insert(events.end(), res.pose_jumps.begin(), res.pose_jumps.end());
+  if (events.empty()) {
+    cand = {t0 + (t_end - t0) / 4, t0 + (t_end - t0) / 2, t0 + 3 * (t_end - t0) / 4};
+  } else {
+    events.push_back(t0);
+    events.push_back(t_end);
+    std::sort(events.begin(), events.end());
+    for (std::size_t i = 0; i + 1 < events.size(); ++i)
+      if (events[i + 1] - events[i] > 4.0) cand.push_back(0.5 * (events[i] + events[i + 1]));
+    cand.push_back(t_end - 0.1);  // (not the last row itself: the interpolant's end derivative is one-sided)
+  }
+  std::vector<double> grid;
+  for (double t : cand) {
+    const double tg = on_grid(std::min(t, t_end));
+    if (tg > t0 + 1e-9) grid.push_back(tg);
+  }
+  std::sort(grid.begin(), grid.end());
+  for (double t : grid)
+    if (res.times.empty() || t > res.times.back() + 1e-9) res.times.push_back(t);
+}
+
+int time_index(const std::vector<double>& times, double t) {
+  for (std::size_t k = 0; k < times.size(); ++k)
+    if (std::fabs(times[k] - t) < 1e-7) return int(k);
+  return -1;
+}
+
+}  // namespace
+
 AccuracyResult run_accuracy(const model::Params& base, const std::vector<sim::TrajectoryRow>& rows,
                             const AccuracySpec& spec, bool progress) {
   AccuracyResult res;
   res.dts = spec.dts;
   res.rtols = spec.rtols;
   const double t0 = rows.front().t, t_end = rows.back().t;
-  for (const auto& r : rows) {
-    if (r.reward < 0 && res.t_wall < 0) res.t_wall = r.t;
-    if (r.reward > 0 && res.t_reward < 0) res.t_reward = r.t;
-  }
   // Comparison times on the grid of the coarsest dt (every run samples there).
   const double g = *std::max_element(spec.dts.begin(), spec.dts.end());
-  auto on_grid = [&](double t) { return t0 + std::floor((t - t0) / g + 1e-9) * g; };
-  std::vector<double> cand;
-  if (res.t_wall > 0) cand.push_back(res.t_wall - 0.1);
-  if (res.t_reward > 0) {
-    for (double d : {-0.1, 1.0, 1.5, 1.9}) cand.push_back(res.t_reward + d);
+  for (double dt : spec.dts) {
+    const double r = g / dt;
+    if (std::fabs(r - std::round(r)) > 1e-6 * r)
+      throw InputError("--dts: every step must divide the largest (" + std::to_string(g) + " s), so that all runs sample the comparison times; " +
+                       std::to_string(dt) + " does not");
   }
-  // (Not the last row itself: the interpolant's end derivative is one-sided there.)
-  if (res.t_wall < 0 && res.t_reward < 0) cand = {t0 + (t_end - t0) / 4, t0 + (t_end - t0) / 2, t0 + 3 * (t_end - t0) / 4};
-  for (double t : cand) {
-    const double tg = on_grid(std::min(t, t_end));
-    if (tg > t0 && (res.times.empty() || tg > res.times.back() + 1e-9)) res.times.push_back(tg);
-  }
+  const sim::TrajectoryPath tpath = sim::trajectory_path(base, rows);
+  std::vector<std::pair<double, double>> periods;
+  choose_times(rows, tpath.jumps, g, res, periods);
   const model::Network base_net(base);
   const std::vector<double> W0 = sim::random_weights(base_net, spec.seed);
-  std::vector<double> ts, xs, ys, th;
-  for (const auto& r : rows) {
-    ts.push_back(r.t);
-    xs.push_back(r.x);
-    ys.push_back(r.y);
-    th.push_back(r.theta);
-  }
-  const sim::HermitePath path = sim::HermitePath::from_samples(ts, xs, ys, th);
+  const sim::HermitePath& path = tpath.path;
 
   auto run = [&](const std::vector<std::string>& overrides, const std::vector<sim::TrajectoryRow>& rr, long& steps,
                  long& evals, double& wall) {
@@ -171,19 +211,17 @@ AccuracyResult run_accuracy(const model::Params& base, const std::vector<sim::Tr
       }
       row.err[b] = den > 0 ? num / den : num;
     }
-    // The weight change of the reward period: W(t_on + 1.9) - W(t_on - 0.1).
-    int k0 = -1, k1 = -1;
-    for (std::size_t k = 0; k < res.times.size(); ++k) {
-      if (res.t_reward > 0 && std::fabs(res.times[k] - on_grid(res.t_reward - 0.1)) < 1e-7) k0 = int(k);
-      if (res.t_reward > 0 && std::fabs(res.times[k] - on_grid(res.t_reward + 1.9)) < 1e-7) k1 = int(k);
-    }
-    if (k0 >= 0 && k1 >= 0) {
+    // The weight change of each reward period: W(t_on + 1.9) - W(t_on - 0.1); the largest error.
+    row.err_dW = 0;
+    for (const auto& [ta, tb] : periods) {
+      const int k0 = time_index(res.times, ta), k1 = time_index(res.times, tb);
+      if (k0 < 0 || k1 < 0 || k1 <= k0) continue;
       std::vector<double> da(kSyn), dr(kSyn);
       for (int n = 0; n < kSyn; ++n) {
-        da[n] = a[k1].b[6][n] - a[k0].b[6][n];
-        dr[n] = ref[k1].b[6][n] - ref[k0].b[6][n];
+        da[n] = a[std::size_t(k1)].b[6][n] - a[std::size_t(k0)].b[6][n];
+        dr[n] = ref[std::size_t(k1)].b[6][n] - ref[std::size_t(k0)].b[6][n];
       }
-      row.err_dW = rel(da, dr);
+      row.err_dW = std::max(row.err_dW, rel(da, dr));
     }
   };
 

@@ -1,7 +1,10 @@
 // The accuracy study: on a prescribed trajectory, a converged CVODE reference (rtol 1e-10,
 // confirmed by rtol 1e-11), then the error of plain Euler and of the published stepper at a
 // range of dt, and of CVODE at a range of rtol, per state block (I, x, D, F, psi, e, W) at
-// chosen times, and in the weight change caused by the reward period.
+// comparison times over the whole trajectory (0.1 s before every wall hit, goal arrival and pose
+// jump; 1.0, 1.5 and 1.9 s into every reward period; 0.5 s after every jump; the middle of every
+// stretch longer than 4 s without events; 0.1 s before the end), and in the weight change of
+// every reward period.
 #pragma once
 
 #include <string>
@@ -20,12 +23,12 @@ struct AccuracyRow {
   // Error against the reference: the largest L2 distance over the comparison times divided by
   // the block's largest reference norm over those times.
   double err[7] = {};  // I, x, D, F, psi, e, W
-  double err_dW = 0;   // weight change over the reward period
+  double err_dW = 0;   // weight change over a reward period (the largest over the periods)
 };
 
 struct AccuracyResult {
-  std::vector<double> times;  // comparison times (s)
-  double t_reward = -1, t_wall = -1;
+  std::vector<double> times;  // comparison times (s): around every event, and inside long stretches
+  std::vector<double> reward_onsets, wall_onsets, pose_jumps;  // the trajectory's events (s)
   std::vector<AccuracyRow> rows;
   double reference_vs_tighter = 0;  // max block error of rtol 1e-10 against rtol 1e-11
   double euler_order = 0;           // fitted slope of log err vs log dt (plain Euler, all blocks' max, dt <= 0.005)

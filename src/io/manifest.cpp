@@ -56,6 +56,17 @@ Json& Json::strings(const std::string& k, const std::vector<std::string>& v) {
   return *this;
 }
 
+Json& Json::numbers(const std::string& k, const std::vector<double>& v) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (i) s += ", ";
+    if (std::isfinite(v[i])) append_number(s, v[i]);
+    else s += "null";
+  }
+  items_.emplace_back(k, s + "]");
+  return *this;
+}
+
 std::string Json::dump(int indent) const {
   const std::string pad(std::size_t(indent + 2), ' ');
   std::string o = "{\n";

@@ -22,6 +22,7 @@ class Json {
   Json& boolean(const std::string& key, bool v);
   Json& raw(const std::string& key, const std::string& json);  // a nested value
   Json& strings(const std::string& key, const std::vector<std::string>& v);
+  Json& numbers(const std::string& key, const std::vector<double>& v);
   std::string dump(int indent = 0) const;
   static std::string quote(const std::string& s);
 

@@ -9,24 +9,48 @@
 namespace revreplay::sim {
 
 HermitePath HermitePath::from_samples(const std::vector<double>& t, const std::vector<double>& x,
-                                      const std::vector<double>& y, const std::vector<double>& theta) {
+                                      const std::vector<double>& y, const std::vector<double>& theta,
+                                      const std::vector<std::size_t>& jumps) {
   HermitePath h;
   const std::size_t n = t.size();
   std::vector<double> th(n);
   for (std::size_t k = 0; k < n; ++k)
     th[k] = k == 0 ? theta[0] : th[k - 1] + body::wrap_pi(theta[k] - theta[k - 1]);
-  auto deriv = [&](const std::vector<double>& v, std::size_t k) {
-    if (n < 2) return 0.0;
-    if (k == 0) return (v[1] - v[0]) / (t[1] - t[0]);
-    if (k == n - 1) return (v[n - 1] - v[n - 2]) / (t[n - 1] - t[n - 2]);
-    const double h0 = t[k] - t[k - 1], h1 = t[k + 1] - t[k];
-    // Derivative of the parabola through three points.
-    return (-h1 / (h0 * (h0 + h1))) * v[k - 1] + ((h1 - h0) / (h0 * h1)) * v[k] + (h0 / (h1 * (h0 + h1))) * v[k + 1];
-  };
-  h.knots_.reserve(n);
-  for (std::size_t k = 0; k < n; ++k)
-    h.knots_.push_back({t[k], x[k], y[k], th[k], deriv(x, k), deriv(y, k), deriv(th, k)});
+  h.knots_.reserve(n + jumps.size());
+  std::size_t lo = 0;  // first sample of the current piece
+  for (std::size_t p = 0; p <= jumps.size(); ++p) {
+    const std::size_t hi = p < jumps.size() ? jumps[p] : n;  // one past its last sample
+    auto deriv = [&](const std::vector<double>& v, std::size_t k) {
+      if (hi - lo < 2) return 0.0;
+      if (k == lo) return (v[lo + 1] - v[lo]) / (t[lo + 1] - t[lo]);
+      if (k == hi - 1) return (v[hi - 1] - v[hi - 2]) / (t[hi - 1] - t[hi - 2]);
+      const double h0 = t[k] - t[k - 1], h1 = t[k + 1] - t[k];
+      // Derivative of the parabola through three points.
+      return (-h1 / (h0 * (h0 + h1))) * v[k - 1] + ((h1 - h0) / (h0 * h1)) * v[k] + (h0 / (h1 * (h0 + h1))) * v[k + 1];
+    };
+    for (std::size_t k = lo; k < hi; ++k)
+      h.knots_.push_back({t[k], x[k], y[k], th[k], deriv(x, k), deriv(y, k), deriv(th, k)});
+    if (hi < n) {  // continue the last motion up to the jump
+      const Knot e = h.knots_.back();
+      const double dt = t[hi] - e.t;
+      h.knots_.push_back({t[hi], e.x + e.dx * dt, e.y + e.dy * dt, e.theta + e.dtheta * dt, e.dx, e.dy, e.dtheta});
+    }
+    lo = hi;
+  }
   return h;
+}
+
+std::vector<std::size_t> find_pose_jumps(const std::vector<double>& t, const std::vector<double>& x,
+                                         const std::vector<double>& y, const std::vector<double>& theta,
+                                         double max_speed, double max_turn) {
+  std::vector<std::size_t> out;
+  for (std::size_t k = 1; k < t.size(); ++k) {
+    const double dt = t[k] - t[k - 1];
+    const double d = std::hypot(x[k] - x[k - 1], y[k] - y[k - 1]);
+    const double dth = std::fabs(body::wrap_pi(theta[k] - theta[k - 1]));
+    if (d > 2.0 * max_speed * dt + 1e-9 || dth > 2.0 * max_turn * dt + 1e-9) out.push_back(k);
+  }
+  return out;
 }
 
 void HermitePath::push(const Knot& k) {

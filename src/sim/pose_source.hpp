@@ -26,8 +26,13 @@ class HermitePath final : public PoseSource {
   HermitePath() = default;
   // Derivatives from the knots themselves (three-point non-uniform differences, one-sided at
   // the ends): C^1 everywhere, exact for straight lines at constant speed.
+  // `jumps` (ascending sample indices k > 0) are pose jumps between samples k-1 and k (a new
+  // start): the path is cut there. The piece before continues sample k-1's motion linearly up
+  // to t_k, and the pose jumps to sample k at t_k exactly (pose_at is right-continuous); each
+  // piece is C^1 with one-sided derivatives at its ends.
   static HermitePath from_samples(const std::vector<double>& t, const std::vector<double>& x,
-                                  const std::vector<double>& y, const std::vector<double>& theta);
+                                  const std::vector<double>& y, const std::vector<double>& theta,
+                                  const std::vector<std::size_t>& jumps = {});
   // Append a knot with known derivatives (closed loop: the body's pose and twist).
   void push(const Knot& k);
   void clear() { knots_.clear(); cursor_ = 0; }
@@ -45,5 +50,11 @@ class HermitePath final : public PoseSource {
   std::vector<Knot> knots_;
   mutable std::size_t cursor_ = 0;
 };
+
+// Indices k where the samples jump between k-1 and k: a move of more than twice what a body of
+// top speed `max_speed` (m/s) and top turn rate `max_turn` (rad/s) can make in the interval.
+std::vector<std::size_t> find_pose_jumps(const std::vector<double>& t, const std::vector<double>& x,
+                                         const std::vector<double>& y, const std::vector<double>& theta,
+                                         double max_speed, double max_turn);
 
 }  // namespace revreplay::sim

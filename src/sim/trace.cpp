@@ -128,15 +128,10 @@ TraceResult run_published(const model::Network& net, const std::vector<Trajector
 TraceResult run_continuous(const model::Network& net, const std::vector<TrajectoryRow>& rows, const double* W0,
                            const TraceSpec& spec, TraceSink& sink) {
   const model::Params& p = net.params();
-  std::vector<double> ts(rows.size()), xs(rows.size()), ys(rows.size()), th(rows.size());
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    ts[i] = rows[i].t;
-    xs[i] = rows[i].x;
-    ys[i] = rows[i].y;
-    th[i] = rows[i].theta;
-  }
-  const HermitePath path = HermitePath::from_samples(ts, xs, ys, th);
+  const TrajectoryPath tp = trajectory_path(p, rows);
+  const HermitePath& path = tp.path;
   NetworkEngine eng(net, W0, path);
+  std::size_t next_jump = 0;
   Rng rng(spec.seed, {kStreamDecisions});
   DecisionMaker dm(net, rng);
   const bool sample_mode = p.exploration_y == model::ExplorationY::sample;
@@ -179,7 +174,8 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
   double t = t0;
   while (true) {
     const double t_sample = t0 + double(k) * spec.sample_dt;
-    const double t_change = next_change < changes.size() ? rows[changes[next_change]].t : kInf;
+    const double t_change = std::min(next_change < changes.size() ? rows[changes[next_change]].t : kInf,
+                                     next_jump < tp.jumps.size() ? rows[tp.jumps[next_jump]].t : kInf);
     const bool exploring = eng.phase() == Phase::explore;
     const double t_dec = exploring && sample_mode ? t + (next_decision - explore_clock) : kInf;
     const double target = std::min({t_sample <= t_end + eps_of(t_end) ? t_sample : kInf, t_change, t_dec, t_end});
@@ -208,7 +204,11 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
       continue;
     }
     const double e = eps_of(t);
-    if (std::fabs(t - t_change) <= e) {
+    if (next_jump < tp.jumps.size() && std::fabs(t - rows[tp.jumps[next_jump]].t) <= e) {
+      ++next_jump;
+      eng.pose_jumped();  // the place input jumps here: one restart
+    }
+    if (next_change < changes.size() && std::fabs(t - rows[changes[next_change]].t) <= e) {
       column = rows[changes[next_change]].reward;
       ++next_change;
       apply_column(column);
@@ -236,10 +236,25 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
   res.W_final.assign(eng.weights(), eng.weights() + kSyn);
   res.e_final.assign(eng.eligibility(), eng.eligibility() + kSyn);
   res.stats = eng.stats();
+  res.pose_jumps = long(tp.jumps.size());
   return res;
 }
 
 }  // namespace
+
+TrajectoryPath trajectory_path(const model::Params& p, const std::vector<TrajectoryRow>& rows) {
+  std::vector<double> ts(rows.size()), xs(rows.size()), ys(rows.size()), th(rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    ts[i] = rows[i].t;
+    xs[i] = rows[i].x;
+    ys[i] = rows[i].y;
+    th[i] = rows[i].theta;
+  }
+  TrajectoryPath out;
+  out.jumps = find_pose_jumps(ts, xs, ys, th, p.max_wheel_speed, 2.0 * p.max_wheel_speed / p.wheel_track);
+  out.path = HermitePath::from_samples(ts, xs, ys, th, out.jumps);
+  return out;
+}
 
 std::vector<double> random_weights(const model::Network& net, std::uint64_t seed) {
   Rng rng(seed, {kStreamWeights});

@@ -8,6 +8,9 @@
 //   Published stepper (integrator euler, scheme published): row n is iteration n.
 //   CVODE / plain Euler: the pose is the C^1 Hermite interpolant of the rows, the reward is
 //   piecewise constant (row k's value on [t_k, t_{k+1})), and every switch happens at its exact time.
+//   A pose jump between two rows (a new start: more than twice what the body can move in the
+//   interval, body.max_wheel_speed and its turn rate) cuts the interpolant: the pose jumps at
+//   the later row's time, where the integrator stops and restarts once.
 #pragma once
 
 #include <cstdint>
@@ -16,6 +19,7 @@
 
 #include "integrate/integrator.hpp"
 #include "model/network.hpp"
+#include "sim/pose_source.hpp"
 
 namespace revreplay::sim {
 
@@ -53,7 +57,15 @@ struct TraceResult {
   double reward_seconds = 0;
   double explore_wall = 0;     // wall-clock seconds spent on each
   double reward_wall = 0;
+  long pose_jumps = 0;         // continuous engines: pose jumps (restarts) in the trajectory
 };
+
+// The pose of a trajectory as the continuous engines see it, cut at its pose jumps.
+struct TrajectoryPath {
+  HermitePath path;
+  std::vector<std::size_t> jumps;  // row indices k: the pose jumps between rows k-1 and k
+};
+TrajectoryPath trajectory_path(const model::Params& p, const std::vector<TrajectoryRow>& rows);
 
 TraceResult run_trace(const model::Network& net, const std::vector<TrajectoryRow>& rows, const double* W0,
                       const TraceSpec& spec, TraceSink& sink);
