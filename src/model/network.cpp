@@ -214,7 +214,8 @@ void Network::rhs(const double* s, double* out, const Drive& dr, Workspace& ws, 
   if (dr.frozen) {
     std::fill(out, out + cols.e + std::size_t(cols.n) * kAction, 0.0);
   } else {
-    place_cells_rhs(s, out, dr, ws);
+    if (cols.D >= 0) compact_place_rhs(s, out, dr, ws, cols);
+    else place_cells_rhs(s, out, dr, ws);
     action_factor(s, dr, ws, cols);
     eligibility_rhs(s, out, ws, cols);
   }
@@ -261,6 +262,38 @@ void Network::place_cells_rhs(const double* s, double* out, const Drive& dr, Wor
   }
   for (int k = 0; k < kPlace; ++k)  // psi <= psi_max
     if (dr.psi_capped ? dr.psi_capped[k] != 0 : (psi[k] >= p.psi_max && dpsi[k] > 0)) dpsi[k] = 0;
+}
+
+// The same without recurrent input (lambda = 0), over a compact block: I of every cell, then D,
+// F, psi of the slotted cells (the caller keeps every firing cell slotted).
+void Network::compact_place_rhs(const double* s, double* out, const Drive& dr, Workspace& ws,
+                                const ColumnMap& cols) const {
+  const Params& p = p_;
+  const double* I = s + L_.I;
+  double* dI = out + L_.I;
+  rate(I, ws.x.data());
+  const double* x = ws.x.data();
+  const double inh = cols.inh >= 0 ? s[cols.inh] : 0.0;
+  const double inv_tau_I = 1.0 / p.tau_I;
+#pragma omp simd
+  for (int j = 0; j < kPlace; ++j) dI[j] = (-I[j] + dr.place_input[j] - inh) * inv_tau_I;
+  if (cols.inh >= 0) {
+    double sx = 0;
+    for (int k = 0; k < kPlace; ++k) sx += x[k];
+    out[cols.inh] = (-inh + p.w_inh * sx) / p.tau_inh;
+  }
+  const double* D = s + cols.D;
+  const double* F = s + cols.F;
+  const double* psi = s + cols.psi;
+  for (int sl = 0; sl < cols.n; ++sl) {
+    const int k = cols.cell_of(sl);
+    const double xk = x[k];
+    out[cols.D + sl] = (1.0 - D[sl]) / p.tau_D - xk * D[sl] * F[sl];
+    out[cols.F + sl] = (p.U - F[sl]) / p.tau_F + p.U * (1.0 - F[sl]) * xk;
+    double dpsi = psi_drive(psi[sl], xk);
+    if (dr.psi_capped ? dr.psi_capped[k] != 0 : (psi[sl] >= p.psi_max && dpsi > 0)) dpsi = 0;
+    out[cols.psi + sl] = dpsi;
+  }
 }
 
 // The active cells, their weight columns, y~ and the postsynaptic factor g of the eligibility.
@@ -369,6 +402,18 @@ void Network::jacobian_diagonal(const double* s, const Drive& dr, Workspace& ws,
   std::fill(diag, diag + n, 0.0);
   if (dr.frozen) return;
   rate(s + L_.I, ws.x.data());
+  if (cols.D >= 0) {
+    for (int j = 0; j < kPlace; ++j) diag[L_.I + j] = -1.0 / p.tau_I;
+    if (cols.inh >= 0) diag[cols.inh] = -1.0 / p.tau_inh;
+    for (int sl = 0; sl < cols.n; ++sl) {
+      const double xk = ws.x[std::size_t(cols.cell_of(sl))];
+      diag[cols.D + sl] = -1.0 / p.tau_D - xk * s[cols.F + sl];
+      diag[cols.F + sl] = -1.0 / p.tau_F - p.U * xk;
+      diag[cols.psi + sl] = -1.0 / p.tau_psi;
+    }
+    std::fill(diag + cols.e, diag + cols.e + std::size_t(cols.n) * kAction, -1.0 / p.tau_e);
+    return;
+  }
   const double* F = s + L_.F;
   for (int j = 0; j < kPlace; ++j) {
     diag[L_.I + j] = -1.0 / p.tau_I;

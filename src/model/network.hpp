@@ -68,6 +68,10 @@ struct Drive {
 // The full layout holds all 100 in cell order (e at Layout::e, W at Layout::W). An active-set
 // state (CVODE) holds only a few "slots": the columns of cells that fire or may fire; the other
 // columns evolve in closed form outside the state (sim/network_engine.hpp).
+//
+// Without recurrent input (lambda = 0) a silent cell's D, F and psi do not affect anything either,
+// so the place-cell block can be compact too: I of all 100 cells, the inhibition, then D, F and
+// psi of the slotted cells only (`D >= 0`). With lambda != 0 the block is the full one.
 struct ColumnMap {
   int n = kPlace;                   // slots
   const int* cell = nullptr;        // slot -> place cell (nullptr: identity)
@@ -75,6 +79,9 @@ struct ColumnMap {
   int e = -1;                       // offset of the e slots (72 values each) in the state
   int W = -1;                       // offset of the W slots, or -1: W is not in the state
   const double* W_const = nullptr;  // column-major 72 x 100: the weights of cells without a W slot
+  // Compact place-cell block (lambda = 0 only): offsets of the slots' D, F, psi (n each) and of
+  // the inhibition (-1: none); D = -1: the full block of Layout.
+  int D = -1, F = -1, psi = -1, inh = -1;
   int cell_of(int s) const { return cell ? cell[s] : s; }
   int slot_of(int j) const { return slot ? slot[j] : j; }
 };
@@ -176,6 +183,7 @@ class Network {
 
   // Stages of rhs().
   void place_cells_rhs(const double* s, double* out, const Drive& dr, Workspace& ws) const;
+  void compact_place_rhs(const double* s, double* out, const Drive& dr, Workspace& ws, const ColumnMap& cols) const;
   void action_factor(const double* s, const Drive& dr, Workspace& ws, const ColumnMap& cols) const;
   void eligibility_rhs(const double* s, double* out, Workspace& ws, const ColumnMap& cols) const;
   void weights_rhs(const double* s, double* out, const Drive& dr, const ColumnMap& cols) const;

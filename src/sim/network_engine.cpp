@@ -91,6 +91,8 @@ NetworkEngine::NetworkEngine(const model::Network& net, const double* W0, const 
   I_entry_ = p_.epsilon - margin;
   I_drop_ = p_.epsilon - 2.0 * margin;
   can_fire_ = p_.alpha > 0.0;
+  psi_silent_ = p_.psi_ss + p_.tau_psi * (p_.psi_max - 1.0) * model::Network::logistic(p_.psi_beta * (0.0 - p_.psi_x_half));
+  compact_ok_ = cvode_ && psi_silent_ < p_.psi_max;  // a silent cell never reaches the cap
   if (cvode_) {
     packed_.assign(net.size(), 0.0);
     active_sys_ = std::make_unique<ActiveSystem>(*this);
@@ -162,9 +164,20 @@ void NetworkEngine::member_witnesses(const double* y, double* g) const {
   for (int s = 0; s < n_slots_; ++s) gw[slot_cell_[std::size_t(s)]] = column_witness(y, s);
 }
 
+double NetworkEngine::psi_of(const double* y, int k, bool& present) const {
+  present = true;
+  if (cols_.D < 0) return y[net_.layout().psi + k];
+  const int s = slot_of_[std::size_t(k)];
+  present = s >= 0;
+  return present ? y[cols_.psi + s] : 0.0;
+}
+
 double NetworkEngine::psi_witness(const double* y, int k) const {
   const model::Layout& L = net_.layout();
-  if (!capped_[std::size_t(k)]) return p_.psi_max + kWitnessOffset - y[L.psi + k];
+  bool present = false;
+  const double psi = psi_of(y, k, present);
+  if (!present) return kInf;  // a silent cell in the compact block: it cannot reach the cap
+  if (!capped_[std::size_t(k)]) return p_.psi_max + kWitnessOffset - psi;
   const double x = std::clamp(p_.alpha * (y[L.I + k] - p_.epsilon), 0.0, p_.rate_max);
   return net_.psi_drive(p_.psi_max, x) + kWitnessOffset;
 }
@@ -184,9 +197,17 @@ double NetworkEngine::column_witness(const double* y, int s) const {
 void NetworkEngine::roots(double, const double* y, double* g) {
   const model::Layout& L = net_.layout();
   double cap = 1.0, release = 1.0;
-  for (int k = 0; k < kPlace; ++k) {
-    if (capped_[std::size_t(k)]) release = std::min(release, psi_witness(y, k));
-    else cap = std::min(cap, p_.psi_max + kWitnessOffset - y[L.psi + k]);
+  if (cols_.D < 0) {
+    for (int k = 0; k < kPlace; ++k) {
+      if (capped_[std::size_t(k)]) release = std::min(release, psi_witness(y, k));
+      else cap = std::min(cap, p_.psi_max + kWitnessOffset - y[L.psi + k]);
+    }
+  } else {
+    for (int s = 0; s < n_slots_; ++s) {
+      const int k = slot_cell_[std::size_t(s)];
+      if (capped_[std::size_t(k)]) release = std::min(release, psi_witness(y, k));
+      else cap = std::min(cap, p_.psi_max + kWitnessOffset - y[cols_.psi + s]);
+    }
   }
   double entry = 1.0;
   if (can_fire_)
@@ -218,6 +239,13 @@ std::string NetworkEngine::component_name(int i) const {
 
 std::string NetworkEngine::active_component_name(int i) const {
   const model::Layout& L = net_.layout();
+  if (cols_.D >= 0 && i < cols_.e) {
+    if (i < kPlace) return component_name(L.I + i);
+    if (i == cols_.inh) return "inhibition";
+    const int b = i < cols_.F ? 0 : (i < cols_.psi ? 1 : 2);
+    const int s = i - (b == 0 ? cols_.D : (b == 1 ? cols_.F : cols_.psi));
+    return component_name((b == 0 ? L.D : (b == 1 ? L.F : L.psi)) + slot_cell_[std::size_t(s)]);
+  }
   if (i < cols_.e) return component_name(i);
   const bool w = cols_.W >= 0 && i >= cols_.W;
   const int k = i - (w ? cols_.W : cols_.e);
@@ -280,6 +308,31 @@ void NetworkEngine::sync() {
   if (!cvode_) return;
   for (int j = 0; j < kPlace; ++j)
     if (slot_of_[std::size_t(j)] < 0) advance_lazy(j);
+  sync_place();
+}
+
+void NetworkEngine::advance_place_lazy(int j) {
+  const double dt = t_ - place_t_[std::size_t(j)];
+  place_t_[std::size_t(j)] = t_;
+  if (!(dt > 0.0) || phase_ == Phase::hold) return;
+  const model::Layout& L = net_.layout();
+  // x = 0: dD/dt = (1 - D)/tau_D, dF/dt = (U - F)/tau_F, dpsi/dt = (psi_silent - psi)/tau_psi.
+  double& D = y_[std::size_t(L.D + j)];
+  double& F = y_[std::size_t(L.F + j)];
+  double& psi = y_[std::size_t(L.psi + j)];
+  D = 1.0 - (1.0 - D) * std::exp(-dt / p_.tau_D);
+  F = p_.U + (F - p_.U) * std::exp(-dt / p_.tau_F);
+  psi = psi_silent_ + (psi - psi_silent_) * std::exp(-dt / p_.tau_psi);
+}
+
+void NetworkEngine::sync_place() {
+  if (!place_compact_) {
+    place_t_.fill(t_);
+    return;
+  }
+  for (int j = 0; j < kPlace; ++j)
+    if (slot_of_[std::size_t(j)] < 0) advance_place_lazy(j);
+  place_t_.fill(t_);  // the slotted cells' values (from the integrator) are current too
 }
 
 void NetworkEngine::choose_slots() {
@@ -315,12 +368,35 @@ void NetworkEngine::choose_slots() {
   }
   enter_.fill(0);
   cols_.n = n_slots_;
+  place_compact_ = compact_ok_ && drive_.lambda == 0.0;
+  if (place_compact_) {
+    const int base = kPlace + (L.inh >= 0 ? 1 : 0);
+    cols_.inh = L.inh >= 0 ? kPlace : -1;
+    cols_.D = base;
+    cols_.F = base + n_slots_;
+    cols_.psi = base + 2 * n_slots_;
+    cols_.e = base + 3 * n_slots_;
+  } else {
+    cols_.inh = cols_.D = cols_.F = cols_.psi = -1;
+    cols_.e = L.head;
+  }
   cols_.W = moving() ? cols_.e + n_slots_ * kAction : -1;
 }
 
 void NetworkEngine::pack(double* out) const {
   const model::Layout& L = net_.layout();
-  std::copy(y_.begin(), y_.begin() + L.head, out);
+  if (cols_.D >= 0) {
+    std::copy(y_.begin() + L.I, y_.begin() + L.I + kPlace, out);
+    if (cols_.inh >= 0) out[cols_.inh] = y_[std::size_t(L.inh)];
+    for (int s = 0; s < n_slots_; ++s) {
+      const int j = slot_cell_[std::size_t(s)];
+      out[cols_.D + s] = y_[std::size_t(L.D + j)];
+      out[cols_.F + s] = y_[std::size_t(L.F + j)];
+      out[cols_.psi + s] = y_[std::size_t(L.psi + j)];
+    }
+  } else {
+    std::copy(y_.begin(), y_.begin() + L.head, out);
+  }
   for (int s = 0; s < n_slots_; ++s) {
     const std::size_t j = std::size_t(slot_cell_[std::size_t(s)]);
     std::copy_n(y_.begin() + L.e + std::ptrdiff_t(j * kAction), kAction, out + cols_.e + s * kAction);
@@ -336,7 +412,18 @@ void NetworkEngine::scatter(const double* y) {
     std::copy(y, y + n, y_.begin());
     return;
   }
-  std::copy(y, y + L.head, y_.begin());
+  if (cols_.D >= 0) {
+    std::copy(y, y + kPlace, y_.begin() + L.I);
+    if (cols_.inh >= 0) y_[std::size_t(L.inh)] = y[cols_.inh];
+    for (int s = 0; s < n_slots_; ++s) {
+      const int j = slot_cell_[std::size_t(s)];
+      y_[std::size_t(L.D + j)] = y[cols_.D + s];
+      y_[std::size_t(L.F + j)] = y[cols_.F + s];
+      y_[std::size_t(L.psi + j)] = y[cols_.psi + s];
+    }
+  } else {
+    std::copy(y, y + L.head, y_.begin());
+  }
   for (int s = 0; s < n_slots_; ++s) {
     const std::size_t j = std::size_t(slot_cell_[std::size_t(s)]);
     std::copy_n(y + cols_.e + s * kAction, kAction, y_.begin() + L.e + std::ptrdiff_t(j * kAction));
@@ -351,6 +438,7 @@ void NetworkEngine::restart() {
     astats_.seconds += t_ - last_size_t_;
     last_size_t_ = t_;
   }
+  if (cvode_) sync_place();
   net_.clamp_bounds(y_.data());
   if (cvode_) choose_slots();
   update_caps();
@@ -366,7 +454,7 @@ void NetworkEngine::restart() {
 bool NetworkEngine::process_roots() {
   const std::vector<int>& found = integ_->roots_found();
   const model::Layout& L = net_.layout();
-  member_witnesses(y_.data(), members_.data());
+  member_witnesses(integ_->y(), members_.data());  // on the integrated layout at the root
   const double* m = members_.data();
   // The members that crossed: the one nearest (or past) its threshold, and any within 1e-9 of it
   // (they would cross within ~1e-9 s).
@@ -442,6 +530,7 @@ void NetworkEngine::start(double t0) {
   t_ = t0;
   last_size_t_ = t0;
   lazy_t_.fill(t0);
+  place_t_.fill(t0);
   phase_ = Phase::explore;
   explore_drive();
   drive_.rule = model::Rule::explore;
@@ -646,6 +735,7 @@ void NetworkEngine::wall_flow_euler() {
 void NetworkEngine::end_hold() {
   if (phase_ != Phase::hold) return;
   lazy_t_.fill(t_);  // nothing moved while held
+  place_t_.fill(t_);
   phase_ = Phase::explore;
   explore_drive();
   log("wall_end");
@@ -658,6 +748,7 @@ void NetworkEngine::reset_psi_elig(const char* why) {
   std::fill(y_.begin() + L.psi, y_.begin() + L.psi + kPlace, p_.psi_ss);
   std::fill(y_.begin() + L.e, y_.begin() + L.e + kSyn, 0.0);
   lazy_t_.fill(t_);
+  place_t_.fill(t_);
   if (why) log(why);
   if (phase_ != Phase::hold) restart();
 }
@@ -708,6 +799,7 @@ const double* NetworkEngine::ytilde_now() {
 }
 
 const Observation& NetworkEngine::observe() {
+  if (cvode_) sync_place();  // silent cells' D, F, psi (compact block)
   const model::Layout& L = net_.layout();
   const double* s = y_.data();
   ytilde_now();

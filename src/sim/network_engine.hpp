@@ -132,6 +132,9 @@ class NetworkEngine {
   // ---- the active set (CVODE)
   void choose_slots();          // at a restart: which columns CVODE integrates
   void advance_lazy(int j);     // closed-form column j up to t_
+  void advance_place_lazy(int j);  // closed-form D, F, psi of silent cell j up to t_ (compact block)
+  void sync_place();
+  double psi_of(const double* y, int k, bool& present) const;  // psi of cell k in the integrated state
   void pack(double* out) const; // y_ -> active-set state
 
   // ---- protocol
@@ -178,6 +181,11 @@ class NetworkEngine {
   std::array<int, model::kPlace> slot_cell_{};  // slot -> cell, ascending
   std::array<int, model::kPlace> slot_of_{};    // cell -> slot or -1
   std::array<double, model::kPlace> lazy_t_{};  // time of an unslotted column's stored e, W
+  // Without recurrent input the place-cell block is compact too (model::ColumnMap): silent
+  // cells' D, F, psi relax in closed form from place_t_ (their x = 0 fixed point).
+  bool place_compact_ = false, compact_ok_ = false;
+  std::array<double, model::kPlace> place_t_{};
+  double psi_silent_ = 0;  // psi's fixed point at x = 0
   std::array<unsigned char, model::kPlace> enter_{};  // entry witnesses that fired
   model::ColumnMap cols_;
   std::vector<double> packed_;
