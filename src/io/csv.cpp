@@ -85,9 +85,15 @@ std::vector<sim::TrajectoryRow> parse_trajectory(const std::string& text, const 
   const std::vector<std::string> names = split(line);
   const std::array<const char*, 5> wanted = {"t", "x", "y", "theta", "reward"};
   std::array<int, 5> col{-1, -1, -1, -1, -1};
+  int trial_col = -1;
   for (std::size_t c = 0; c < names.size(); ++c) {
     const std::string h = trim(names[c]);
-    bool known = false;
+    // `trial` (as `run --record-trajectory` writes it) is read and ignored, once.
+    bool known = h == "trial";
+    if (known) {
+      if (trial_col >= 0) throw InputError(path + ":" + std::to_string(n) + ": column 'trial' appears twice");
+      trial_col = int(c);
+    }
     for (std::size_t k = 0; k < wanted.size(); ++k)
       if (h == wanted[k]) {
         if (col[k] >= 0) throw InputError(path + ":" + std::to_string(n) + ": column '" + h + "' appears twice");
@@ -95,7 +101,7 @@ std::vector<sim::TrajectoryRow> parse_trajectory(const std::string& text, const 
         known = true;
       }
     if (!known)
-      throw InputError(path + ":" + std::to_string(n) + ": unknown column '" + h + "' (expected t,x,y,theta,reward)");
+      throw InputError(path + ":" + std::to_string(n) + ": unknown column '" + h + "' (expected t,x,y,theta,reward and optionally trial)");
   }
   for (std::size_t k = 0; k < wanted.size(); ++k)
     if (col[k] < 0) throw InputError(path + ":" + std::to_string(n) + ": missing column '" + wanted[k] + "'");

@@ -137,8 +137,13 @@ void Network::action_replay_cols(const double* T, const double* x, const Workspa
     const double xj = x[j];
     const double* w = ws.wcol[a];
     const double* t = T + std::size_t(j) * kAction;
+    if (clip) {
 #pragma omp simd
-    for (int i = 0; i < kAction; ++i) acc[i] += ((clip ? std::max(w[i], 0.0) : w[i]) + t[i]) * xj;
+      for (int i = 0; i < kAction; ++i) acc[i] += (std::max(w[i], 0.0) + t[i]) * xj;
+    } else {
+#pragma omp simd
+      for (int i = 0; i < kAction; ++i) acc[i] += (w[i] + t[i]) * xj;
+    }
   }
   const double c1 = p_.c1, off = p_.sigmoid == Sigmoid::midpoint ? -p_.c1 * p_.c2 : p_.c2;
 #pragma omp simd
@@ -379,8 +384,17 @@ void Network::weights_rhs(const double* s, double* out, const Drive& dr, const C
         dw[i] = (w[i] <= 0.0 && v < 0.0) ? 0.0 : v;  // active constraint w >= 0
       }
     }
-    const double wv = fixed_sum(kAction, [&](int i) { return w[i] * dw[i]; });
-    const double ww = fixed_sum(kAction, [&](int i) { return w[i] * w[i]; });
+    // w.dw and w.w in one pass, each in the fixed eight-lane order of fixed_sum.
+    static_assert(kAction % 8 == 0, "no tail");
+    double sv[8] = {}, sw[8] = {};
+    for (int b = 0; b < kAction / 8; ++b)
+#pragma omp simd
+      for (int l = 0; l < 8; ++l) {
+        sv[l] += w[b * 8 + l] * dw[b * 8 + l];
+        sw[l] += w[b * 8 + l] * w[b * 8 + l];
+      }
+    const double wv = ((sv[0] + sv[1]) + (sv[2] + sv[3])) + ((sv[4] + sv[5]) + (sv[6] + sv[7]));
+    const double ww = ((sw[0] + sw[1]) + (sw[2] + sw[3])) + ((sw[4] + sw[5]) + (sw[6] + sw[7]));
     if (ww > 0.0) {
       const double c = wv / ww;
 #pragma omp simd

@@ -1,12 +1,19 @@
 // Trace-mode speed: simulated seconds per wall second on one core, exploration and reward
-// periods separately, on the winding path with a wall hit and two goal visits
-// (validation/trajectories/winding_two_goals.csv). Targets (issue: core): published stepper
-// >= 10,000x real time; CVODE at rtol 1e-6 >= 300x.
+// periods separately (reward periods include the wall manoeuvres' frozen time), on
+//   Winding  the winding path with a wall hit and two goal visits (validation/trajectories/
+//            winding_two_goals.csv);
+//   Long     a 60-trial trajectory of the published loop (kinematic body, seed 3: 674 s, 60
+//            goal visits, 22 wall hits, a new start - a pose jump - at every trial), generated
+//            here, the same rows that `revreplay run --trials 60 --experiments 1 --seed 3
+//            --integrator euler --body kinematic --record-trajectory` writes.
+// Targets (issue: CVODE speed): CVODE Adams rtol 1e-6 on Long >= 1,000x overall, reward periods
+// >= 300x; the published stepper >= 10,000x.
 #include <benchmark/benchmark.h>
 
 #include "io/config.hpp"
 #include "io/csv.hpp"
 #include "model/network.hpp"
+#include "sim/closed_loop.hpp"
 #include "sim/trace.hpp"
 
 using namespace revreplay;
@@ -19,12 +26,34 @@ struct NullSink final : sim::TraceSink {
   void snapshot(std::size_t, double, const double*, const double*) override {}
 };
 
-const std::vector<sim::TrajectoryRow>& path() {
+const std::vector<sim::TrajectoryRow>& winding() {
   static const auto rows = io::read_trajectory(std::string(REVREPLAY_SOURCE_DIR) + "/validation/trajectories/winding_two_goals.csv");
   return rows;
 }
 
-void run(benchmark::State& state, const std::vector<std::string>& overrides) {
+struct PoseRecorder final : sim::ExperimentObserver {
+  std::vector<sim::TrajectoryRow> rows;
+  bool wants_poses() const override { return true; }
+  void pose(const sim::ExperimentSpec&, int, double t, const body::Pose& q, int reward) override {
+    rows.push_back({t, q.x, q.y, q.theta, reward});
+  }
+};
+
+const std::vector<sim::TrajectoryRow>& long_path() {
+  static const auto rows = [] {
+    const model::Params p = io::resolve("reference", {"numerics.integrator=euler", "body.model=kinematic"}).params;
+    sim::ExperimentSpec spec;
+    spec.seed = 3;
+    spec.trials = 60;
+    PoseRecorder rec;
+    sim::run_experiment(p, spec, &rec);
+    return rec.rows;
+  }();
+  return rows;
+}
+
+void run(benchmark::State& state, const std::vector<std::string>& overrides,
+         const std::vector<sim::TrajectoryRow>& (*path)() = winding) {
   const model::Params p = io::resolve("reference", overrides).params;
   const model::Network net(p);
   const std::vector<double> W0 = sim::random_weights(net, 1);
@@ -32,7 +61,8 @@ void run(benchmark::State& state, const std::vector<std::string>& overrides) {
   sim::TraceSpec spec;
   spec.sample_dt = 1000.0;  // measure the integration, not the recording
   double ew = 0, rw = 0, es = 0, rs = 0;
-  long steps = 0;
+  long steps = 0, restarts = 0;
+  double state_size = 0;
   for (auto _ : state) {
     const sim::TraceResult r = sim::run_trace(net, path(), W0.data(), spec, sink);
     ew += r.explore_wall;
@@ -40,17 +70,27 @@ void run(benchmark::State& state, const std::vector<std::string>& overrides) {
     es += r.explore_seconds;
     rs += r.reward_seconds;
     steps += r.stats.steps;
+    restarts += r.stats.resets;
+    state_size = r.stats.seconds > 0 ? r.stats.state_seconds / r.stats.seconds : double(net.size());
     benchmark::DoNotOptimize(r.W_final.data());
   }
   state.counters["x_realtime"] = (es + rs) / (ew + rw);
   state.counters["x_explore"] = es / ew;
   state.counters["x_reward"] = rs / rw;
   state.counters["steps_per_sim_s"] = double(steps) / (es + rs);
+  state.counters["restarts_per_sim_s"] = double(restarts) / (es + rs);
+  state.counters["mean_state"] = state_size;
 }
 
 }  // namespace
 
 static void BM_PublishedStepper(benchmark::State& s) { run(s, {"numerics.integrator=euler"}); }
+static void BM_LongCvodeAdams(benchmark::State& s) {
+  run(s, {"numerics.integrator=cvode", "numerics.method=adams"}, long_path);
+}
+static void BM_LongPublishedStepper(benchmark::State& s) { run(s, {"numerics.integrator=euler"}, long_path); }
+BENCHMARK(BM_LongCvodeAdams)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK(BM_LongPublishedStepper)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 static void BM_CvodeAdams(benchmark::State& s) { run(s, {"numerics.integrator=cvode", "numerics.method=adams"}); }
 static void BM_CvodeAdamsOrder(benchmark::State& s) {
   run(s, {"numerics.integrator=cvode", "numerics.method=adams", "numerics.max_order=" + std::to_string(s.range(0))});
