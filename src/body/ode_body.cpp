@@ -43,7 +43,15 @@ constexpr double kNoseRadius = 0.01;       // m, wall-collision ball whose tip i
 
 // ---- contact and actuation --------------------------------------------------------------------
 constexpr double kGravity = 9.81;
-constexpr double kMuWheel = 1.0;     // wheel/ground Coulomb friction (pyramid, dContactApprox1)
+constexpr double kMuWheel = 1.0;     // wheel/ground Coulomb friction along the rolling direction
+// Sideways the tyres skid at half their load: a robot whose drive pushes it into the wall more
+// than ~50 degrees off the wall's normal slides along the wall (closer to the normal its nose
+// reaches the wall and the sonar fires). With mu = 1 both ways it could not: the wall's normal
+// force passes through the axle (no lever to turn it), both stalled motors push forward at full
+// force (no differential left for the heading controller), the nose stays 3-6 cm from the wall
+// along the heading (no sonar), and between ~50 and ~66 degrees the robot stayed pinned
+// (docs/body.md).
+constexpr double kMuWheelLateral = 0.5;
 constexpr double kMuCaster = 0.0;    // caster/ground: frictionless ball
 constexpr double kMuChassis = 0.5;   // chassis/ground (only if it tips)
 constexpr double kMuWall = 0.2;      // footprint or nose/wall
@@ -387,8 +395,9 @@ class OdeBody final : public Body {
   // 11 % low); depth-weighting them lets a micro-camber move the contact sideways (4 % low). A
   // single mid-plane contact models a narrow, crowned tyre. A tilted wheel touching with one rim
   // only keeps that contact.
+  // With fdir (wheel on ground), mu acts along fdir and mu2 across it.
   int collide(dGeomID g, dBodyID b, dGeomID other, double mu, const double* fdir,
-              bool merge = false) {
+              bool merge = false, double mu2 = 0) {
     std::array<dContactGeom, kMaxContacts> cg;
     int n = dCollide(g, other, kMaxContacts, cg.data(), sizeof(dContactGeom));
     if (merge && n == 2) {
@@ -417,8 +426,9 @@ class OdeBody final : public Body {
         double t[3] = {fdir[0] - dn * nrm[0], fdir[1] - dn * nrm[1], fdir[2] - dn * nrm[2]};
         const double len = std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
         if (len > 1e-9) {
-          c.surface.mode |= dContactFDir1;
+          c.surface.mode |= dContactFDir1 | dContactMu2;
           for (int a = 0; a < 3; ++a) c.fdir1[a] = t[a] / len;
+          c.surface.mu2 = mu2;
         }
       }
       dJointID j = dJointCreateContact(world_, contacts_, &c);
@@ -444,8 +454,8 @@ class OdeBody final : public Body {
     set_softness(h);
     const dReal* R = dBodyGetRotation(chassis_);
     const double fwd[3] = {R[0], R[4], R[8]};  // chassis x axis: rolling direction of the wheels
-    collide(wheel_geom_[0], wheel_[0], ground_, kMuWheel, fwd, true);
-    collide(wheel_geom_[1], wheel_[1], ground_, kMuWheel, fwd, true);
+    collide(wheel_geom_[0], wheel_[0], ground_, kMuWheel, fwd, true, kMuWheelLateral);
+    collide(wheel_geom_[1], wheel_[1], ground_, kMuWheel, fwd, true, kMuWheelLateral);
     collide(caster_geom_, chassis_, ground_, kMuCaster, nullptr);
     collide(chassis_geom_, chassis_, ground_, kMuChassis, nullptr);
 

@@ -58,7 +58,7 @@ bool read_part(const std::string& path, int trials, std::vector<sim::TrialRecord
     std::string tok;
     std::vector<std::string> v;
     while (std::getline(ss, tok, ',')) v.push_back(tok);
-    if (v.size() != 9) return false;
+    if (v.size() != 10) return false;
     sim::TrialRecord r;
     r.experiment = std::stoi(v[0]);
     r.trial = std::stoi(v[1]);
@@ -69,6 +69,7 @@ bool read_part(const std::string& path, int trials, std::vector<sim::TrialRecord
     r.mean_action_magnitude = std::stod(v[6]);
     r.replays = std::stoi(v[7]);
     r.robot_time = std::stod(v[8]);
+    r.pinned_s = std::stod(v[9]);
     out.push_back(r);
   }
   return int(out.size()) == trials;
@@ -137,13 +138,13 @@ class Recorder final : public sim::ExperimentObserver {
 }  // namespace
 
 std::string trials_header() {
-  return "experiment,trial,time_to_goal_s,timed_out,wall_hits,random_walk_fraction,mean_action_magnitude,replays,robot_time_s";
+  return "experiment,trial,time_to_goal_s,timed_out,wall_hits,random_walk_fraction,mean_action_magnitude,replays,robot_time_s,pinned_s";
 }
 
 std::string trial_line(const sim::TrialRecord& r) {
   return std::to_string(r.experiment) + "," + std::to_string(r.trial) + "," + num(r.time_to_goal) + "," +
          (r.timed_out ? "1" : "0") + "," + std::to_string(r.wall_hits) + "," + num(r.random_walk_fraction) + "," +
-         num(r.mean_action_magnitude) + "," + std::to_string(r.replays) + "," + num(r.robot_time);
+         num(r.mean_action_magnitude) + "," + std::to_string(r.replays) + "," + num(r.robot_time) + "," + num(r.pinned_s);
 }
 
 std::atomic<bool>& install_interrupt_handler() {

@@ -82,6 +82,46 @@ struct Manoeuvre {
   }
 };
 
+}  // namespace
+
+void PinDetector::reset() {
+  pieces_.clear();
+  head_ = 0;
+  t_first_ = -1;
+  cmd_ = moved_ = pinned_ = 0;
+  pinned_until_ = -1e300;
+  in_episode_ = false;
+}
+
+bool PinDetector::add(double t, double dt, double commanded_speed, double moved) {
+  if (!(dt > 0)) return false;
+  if (t_first_ < 0) t_first_ = t - dt;
+  pieces_.push_back({t - dt, t, std::fabs(commanded_speed) * dt, moved});
+  cmd_ += pieces_.back().cmd;
+  moved_ += moved;
+  while (head_ < pieces_.size() && pieces_[head_].t1 <= t - kWindow + 1e-12) {
+    cmd_ -= pieces_[head_].cmd;
+    moved_ -= pieces_[head_].moved;
+    ++head_;
+  }
+  if (head_ > 4096) {  // compact
+    pieces_.erase(pieces_.begin(), pieces_.begin() + std::ptrdiff_t(head_));
+    head_ = 0;
+  }
+  const bool full = t - t_first_ >= kWindow - 1e-9;
+  const bool pinned = full && cmd_ > 1e-9 && moved_ < kFraction * cmd_;
+  bool started = false;
+  if (pinned) {
+    pinned_ += t - std::max(t - kWindow, pinned_until_);
+    pinned_until_ = t;
+    started = !in_episode_;
+  }
+  in_episode_ = pinned;
+  return started;
+}
+
+namespace {
+
 // ------------------------------------------------------------------------------------------
 // Reference protocol: the published 10 ms loop.
 ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spec, ExperimentObserver* obs,
@@ -116,6 +156,11 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
     long it = 0;
     int wall_streak = 0;
     double trial_robot = 0;
+    PinDetector pins;
+    auto moved = [&](const body::Pose& a, double h, double v) {
+      const body::Pose b = body->pose();
+      if (pins.add(robot_clock, h, v, std::hypot(b.x - a.x, b.y - a.y)) && obs) obs->event(spec, trial, robot_clock, "pinned");
+    };
     while (true) {
       if (stop && stop->load(std::memory_order_relaxed)) {
         res.interrupted = true;
@@ -155,9 +200,11 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
           man.command(s, v, w, next);
           body->command(v, w);
           const double h = std::max(std::min(rdt, next - s), 1e-9);
+          const body::Pose before = body->pose();
           body->step(h);
           s += h;
           robot_clock += h;
+          moved(before, h, v);
           if (poses) obs->pose(spec, trial, robot_clock, body->pose(), -1);
         }
         st.unfreeze();
@@ -177,10 +224,12 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
       body->step(rdt);
       robot_clock += rdt;
       trial_robot += rdt;
+      moved(q, rdt, p.speed);
       if (poses) obs->pose(spec, trial, robot_clock, body->pose(), 0);
     }
     rec.time_to_goal = rec.timed_out ? p.timeout : double(it) * dt;
     rec.robot_time = trial_robot;
+    rec.pinned_s = pins.pinned_seconds();
     ds.fill(rec);
     st.check_finite(trial);
     st.reset_trial();
@@ -305,6 +354,19 @@ class ContinuousLoop {
     ev.clear();
   }
 
+  // The pinning diagnostic over the path's knots in (from, to]; speed(t) is the commanded speed.
+  template <class Speed>
+  void feed_pins(int trial, double from, double to, Speed speed) {
+    const auto& ks = path_.knots();
+    for (std::size_t i = 1; i < ks.size(); ++i) {
+      if (ks[i].t <= from + 1e-12 || ks[i - 1].t < from - 1e-12) continue;
+      if (ks[i].t > to + 1e-12) break;
+      const double h = ks[i].t - ks[i - 1].t;
+      if (pins_.add(ks[i].t, h, speed(ks[i - 1].t), std::hypot(ks[i].x - ks[i - 1].x, ks[i].y - ks[i - 1].y)) && obs_)
+        obs_->event(spec_, trial, ks[i].t, "pinned");
+    }
+  }
+
   void record_poses(int trial, double from, double to, int reward) {
     if (!obs_ || !obs_->wants_poses()) return;
     for (double s = std::ceil(from / 0.01 - 1e-9) * 0.01; s <= to + 1e-12; s += 0.01)
@@ -370,6 +432,7 @@ class ContinuousLoop {
     rec.experiment = spec_.index;
     rec.trial = trial;
     DecisionStats ds;
+    pins_.reset();
     double explore = 0, next_decision = p_.decision_interval;
     int wall_streak = 0;
     while (true) {
@@ -383,6 +446,7 @@ class ContinuousLoop {
       advance_engine(t_stop);
       if (stopped()) return false;
       record_poses(trial, t_, t_stop, 0);
+      feed_pins(trial, t_, t_stop, [&](double) { return p_.speed; });
       explore += t_stop - t_;
       t_ = t_stop;
       forward_events(trial);
@@ -418,6 +482,7 @@ class ContinuousLoop {
     eng_.check_finite(("end of trial " + std::to_string(trial)).c_str());
     rec.time_to_goal = rec.timed_out ? p_.timeout : explore;
     rec.robot_time = explore;
+    rec.pinned_s = pins_.pinned_seconds();
     ds.fill(rec);
     res_.trials.push_back(rec);
     if (obs_) obs_->trial_done(spec_, rec, eng_.weights());
@@ -455,6 +520,7 @@ class ContinuousLoop {
     advance_engine(t1);
     if (eng_.phase() == Phase::hold) eng_.end_hold();
     record_poses(trial, t0, t1, -1);
+    feed_pins(trial, t0, t1, [&](double t) { return t - t0 < man_.backup_time - 1e-9 ? man_.backup_speed : 0.0; });
     t_ = t1;
     forward_events(trial);
     target_ = body_->pose().theta;  // MODEL_NOTES §8.4
@@ -479,6 +545,7 @@ class ContinuousLoop {
   std::unique_ptr<body::Body> body_;
   EventFinder finder_;
   Manoeuvre man_;
+  PinDetector pins_;
   std::vector<Snap> snaps_;
   double t_ = 0;
   double target_ = 0;

@@ -37,6 +37,30 @@ struct TrialRecord {
   double mean_action_magnitude = 0;     // mean |population vector of y~| at decisions
   int replays = 0;                      // replay injections
   double robot_time = 0;                // s of robot (body) time in exploration
+  // Diagnostic: seconds of the trial covered by 2 s windows in which the robot moved less than
+  // 10 % of the distance its commands asked for (pinned against the wall); 0 in a healthy trial.
+  double pinned_s = 0;
+};
+
+// The pinning diagnostic: fed the body's motion piece by piece (duration, commanded speed,
+// distance actually moved), it reports the union of the 2 s windows in which the robot moved
+// less than 10 % of its commanded distance.
+class PinDetector {
+ public:
+  static constexpr double kWindow = 2.0, kFraction = 0.1;
+  void reset();
+  // One piece ending at time t; returns true when a new pinned episode starts with it.
+  bool add(double t, double dt, double commanded_speed, double moved);
+  double pinned_seconds() const { return pinned_; }
+
+ private:
+  struct Piece {
+    double t0, t1, cmd, moved;
+  };
+  std::vector<Piece> pieces_;  // the last kWindow seconds (oldest first from head_)
+  std::size_t head_ = 0;
+  double t_first_ = -1, cmd_ = 0, moved_ = 0, pinned_ = 0, pinned_until_ = -1e300;
+  bool in_episode_ = false;
 };
 
 struct ExperimentSpec {
