@@ -179,15 +179,31 @@ AccuracyResult run_accuracy(const model::Params& base, const std::vector<sim::Tr
       if (!cap.got[k]) throw NumericalError("accuracy: no sample at t = " + std::to_string(res.times[k]));
     return cap.at;
   };
+  // The rows the published stepper sees at step dt: the pose interpolant on the dt grid, each
+  // row's reward. A goal visit keeps reward +1 until the stepper's own reset (its counter t_r
+  // is accumulated by adding dt, so at some dt it passes reward.goal_duration one row late), as
+  // the published loop keeps the robot at the goal until then; otherwise the stepper would see
+  // the visit end before its reset and skip the reset.
   auto resampled = [&](double dt) {
     std::vector<sim::TrajectoryRow> out;
     std::size_t k = 0;
     const long n = std::lround((t_end - t0) / dt);
+    long reward_rows = 0;
+    for (double tr = 0; tr <= base.reward_duration; tr += dt) ++reward_rows;
+    long keep = 0;  // rows of the current goal visit still to be marked +1
     for (long i = 0; i <= n; ++i) {
       const double t = t0 + double(i) * dt;
+      const std::size_t k_prev = k;
       while (k + 1 < rows.size() && rows[k + 1].t <= t + 1e-9) ++k;
       const body::Pose q = path.pose_at(t);
-      out.push_back({t, q.x, q.y, q.theta, rows[k].reward});
+      int reward = rows[k].reward;
+      const bool onset = reward > 0 && (i == 0 || out.back().reward <= 0) && (k != k_prev || i == 0);
+      if (onset) keep = reward_rows;
+      if (keep > 0) {
+        reward = 1;
+        --keep;
+      }
+      out.push_back({t, q.x, q.y, q.theta, reward});
     }
     return out;
   };
