@@ -10,13 +10,13 @@ cd "$(dirname "$0")/.."
 out=${1:?usage: experiments/fig4.sh OUT_DIR}
 B=build/revreplay
 common="--tau-e 1 --eta 0.1 --integrator euler"
-$B run --out "$out/loop" --experiments 1 --trials 1 --body kinematic $common --seed 4 --record-trajectory --record-weights --quiet
+$B run --out "$out/loop" --experiments 1 --trials 1 --body kinematic $common --seed 4 --record-trajectory --record-weights --quiet --force
 awk -F, 'NR==1{print "t,x,y,theta,reward"} NR>1 && $1==1{print $2","$3","$4","$5","$6}' \
   "$out/loop/trajectories/exp_00000.csv" > "$out/path.csv"
 cp "$out/loop/weights/exp_00000_trial_00.csv" "$out/weights0.csv"
 for r in on off; do
   d=$([ $r = on ] && echo replay || echo no_replay)
-  $B trace --trajectory "$out/path.csv" --weights "$out/weights0.csv" --replay $r $common --out "$out/$d" 2>/dev/null
+  $B trace --trajectory "$out/path.csv" --weights "$out/weights0.csv" --replay $r $common --out "$out/$d" --force 2>/dev/null
 done
 /usr/bin/python3 experiments/figures.py --fig4 "$out"
 echo "figure: $out/figures/fig4_weight_change.png"

@@ -9,10 +9,10 @@ if ! command -v clang++-14 >/dev/null || [ ! -e /usr/lib/llvm-14/lib/clang/14.0.
 fi
 CC=clang-14 CXX=clang++-14 cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DREVREPLAY_FUZZ=ON \
   -DREVREPLAY_NATIVE=OFF >/dev/null
-cmake --build build-fuzz -j "$(nproc)" --target fuzz_config fuzz_trajectory fuzz_weights fuzz_sweep
+cmake --build build-fuzz -j "$(nproc)" --target fuzz_config fuzz_trajectory fuzz_weights fuzz_sweep fuzz_part fuzz_manifest
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-for t in config trajectory weights sweep; do
+for t in config trajectory weights sweep part manifest; do
   mkdir -p "$work/$t"
   cp tests/fuzz/corpus/$t/* "$work/$t/"
   echo "fuzz: $t for ${FUZZ_SECONDS:-30} s" >&2

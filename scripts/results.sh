@@ -1,26 +1,29 @@
 #!/usr/bin/env bash
 # Every sweep behind docs/results.md and docs/validation.md, their figures, and both reports.
 # Fast engine, 2 threads: about 25 minutes on a 2-core machine (the wall time of each sweep is
-# recorded in the report).
+# recorded in the report). Every output directory is replaced (--force); RESUME=1 continues an
+# interrupted regeneration instead (refused, with the differing key, if the configuration or the
+# binary changed since).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 S=out/sweeps V=out/validation B=build/revreplay
+M=--force; [ "${RESUME:-0}" = 1 ] && M=--resume
 mkdir -p $S $V
 for s in fig5_grid fig2_nonreplay fig3_tau004 fig3_tau02 fig6_best reported_tau1 clock; do
-  $B sweep --config experiments/$s.ini --out $S/$s --resume --quiet
+  $B sweep --config experiments/$s.ini --out $S/$s $M --quiet
   /usr/bin/python3 experiments/figures.py $S/$s > /dev/null
 done
 $B run --out $S/fig2_weights --experiments 1 --trials 20 --replay off --tau-e 1 --eta 0.01 --body kinematic \
-  --integrator euler --record-weights --quiet
+  --integrator euler --record-weights --quiet $M
 /usr/bin/python3 experiments/figures.py --weights $S/fig2_weights
 experiments/fig4.sh $S/fig4
-$B sweep --config validation/fig6_engines.ini --out $V/fig6_euler --resume --quiet
-$B sweep --config validation/fig6_engines.ini --out $V/fig6_cvode --resume --quiet --set numerics.integrator=cvode
+$B sweep --config validation/fig6_engines.ini --out $V/fig6_euler $M --quiet
+$B sweep --config validation/fig6_engines.ini --out $V/fig6_cvode $M --quiet --set numerics.integrator=cvode
 /usr/bin/python3 experiments/figures.py $V/fig6_euler $V/fig6_cvode > /dev/null
-$B accuracy --out $V/accuracy_reference --preset reference --quiet
-$B accuracy --out $V/accuracy_paper --preset paper --quiet
-$B replay-analysis --out $V/replay --path validation/trajectories/winding_two_goals.csv --runs 4
+$B accuracy --out $V/accuracy_reference --preset reference --quiet --force
+$B accuracy --out $V/accuracy_paper --preset paper --quiet --force
+$B replay-analysis --out $V/replay --path validation/trajectories/winding_two_goals.csv --runs 4 --force
 for a in accuracy_reference accuracy_paper; do /usr/bin/python3 validation/plot_validation.py --accuracy $V/$a; done
 /usr/bin/python3 validation/plot_validation.py --replay $V/replay
 /usr/bin/python3 experiments/report.py $S $V

@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 pkgs=(build-essential cmake pkg-config libsundials-dev libeigen3-dev libode-dev
-      libboost-program-options-dev libgtest-dev libbenchmark-dev
+      libboost-program-options-dev libssl-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev
       python3-matplotlib python3-scipy python3-numpy)
 missing=()
 for p in "${pkgs[@]}"; do dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p"); done

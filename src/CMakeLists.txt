@@ -18,7 +18,8 @@ target_include_directories(revreplay_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${C
 target_link_libraries(revreplay_core PUBLIC
   SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunlinsolspgmr
   SUNDIALS::sunnonlinsolfixedpoint SUNDIALS::sunnonlinsolnewton
-  Eigen3::Eigen Boost::program_options PkgConfig::ODE Threads::Threads)
+  Eigen3::Eigen Boost::program_options PkgConfig::ODE Threads::Threads
+  OpenSSL::Crypto nlohmann_json::nlohmann_json)
 
 add_executable(revreplay cli/main.cpp)
 target_link_libraries(revreplay PRIVATE revreplay_core)

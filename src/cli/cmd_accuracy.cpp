@@ -22,6 +22,7 @@ int cmd_accuracy(int argc, char** argv) {
       ("rtols", po::value<std::string>()->default_value("1e-3,1e-4,1e-5,1e-6,1e-7,1e-8,1e-9"), "CVODE tolerances")
       ("reference-rtol", po::value<double>()->default_value(1e-10), "reference CVODE rtol (confirmed at a tenth)")
       ("quiet", "no progress lines");
+  add_output_options(desc, false);
   add_model_options(desc);
   po::variables_map vm;
   if (!parse(argc, argv, desc, vm,
@@ -45,10 +46,15 @@ int cmd_accuracy(int argc, char** argv) {
   for (double r : spec.rtols)
     if (!(r > 0 && r < 1)) throw InputError("--rtols value " + std::to_string(r) + " must be in (0, 1)");
   if (!(spec.ref_rtol > 0 && spec.ref_rtol < 1e-6)) throw InputError("--reference-rtol must be in (0, 1e-6)");
-  const std::string out = vm["out"].as<std::string>();
-  prepare_output_dir(out);
+  io::Json inputs;
+  inputs.str("trajectory", traj).str("trajectory_sha256", io::file_sha256(traj, "--trajectory"));
+  add_model_input_digests(vm, inputs);
+  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, false);
+  const std::string out = dir->path();
+  spec.stop = &interrupt_flag();
 
   const experiment::AccuracyResult r = experiment::run_accuracy(rc.params, rows, spec, !vm.count("quiet"));
+  throw_if_interrupted();
   std::string csv = "method,value,wall_seconds,steps,rhs_evals";
   for (const char* b : experiment::kBlockNames) {
     csv += ",err_";
@@ -93,11 +99,12 @@ int cmd_accuracy(int argc, char** argv) {
       .raw("build", io::build_info_json())
       .str("preset", rc.preset)
       .integer("seed", static_cast<long long>(spec.seed))
-      .str("trajectory", traj)
-      .str("trajectory_fnv1a64", io::file_checksum(traj))
+      .raw("inputs", inputs.dump())
       .raw("config", io::params_json(rc.params))
       .raw("result", j.dump());
   io::write_text(out + "/manifest.json", m.dump() + "\n");
+  throw_if_interrupted();
+  dir->commit();
   std::cerr << "accuracy: reference (rtol " << spec.ref_rtol << ") vs rtol " << spec.check_rtol << ": "
             << r.reference_vs_tighter << "; Euler order " << r.euler_order << " (plain), " << r.published_order
             << " (published stepper); wrote " << out << "\n";

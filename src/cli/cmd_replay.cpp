@@ -51,6 +51,7 @@ int cmd_replay_analysis(int argc, char** argv) {
       ("path", po::value<std::vector<std::string>>()->composing(), "prescribed trajectory CSV(s) with goal visits")
       ("runs", po::value<int>()->default_value(3), "closed-loop experiments whose trial paths are analysed")
       ("seed", po::value<unsigned long long>()->default_value(1), "seed");
+  add_output_options(desc, false);
   add_model_options(desc);
   po::variables_map vm;
   if (!parse(argc, argv, desc, vm,
@@ -67,6 +68,21 @@ int cmd_replay_analysis(int argc, char** argv) {
   const std::vector<double> psis = parse_number_list(vm["psi-maxes"].as<std::string>(), "psi-maxes");
   for (double L : lengths)
     if (!(L > 0.05 && L < 1.5)) throw InputError("--lengths value " + num(L) + " must be in (0.05, 1.5) m (inside the arena)");
+  // tau_e and psi_max values must lie in their parameters' ranges (the same messages as --set).
+  {
+    model::Params probe = rc.params;
+    for (double te : taus) io::apply_override(probe, "learn.tau_e=" + num(te), "--tau-es value " + num(te));
+    for (double pm : psis) {
+      io::apply_override(probe, "psi.max=" + num(pm), "--psi-maxes value " + num(pm));
+      model::Params q = rc.params;
+      q.psi_max = pm;
+      try {
+        model::validate(q);
+      } catch (const InputError& e) {
+        throw InputError("--psi-maxes value " + num(pm) + ": " + e.what());
+      }
+    }
+  }
   std::vector<std::string> paths;
   if (vm.count("path")) paths = vm["path"].as<std::vector<std::string>>();
   std::vector<std::vector<sim::TrajectoryRow>> path_rows;
@@ -74,8 +90,14 @@ int cmd_replay_analysis(int argc, char** argv) {
   const int runs = vm["runs"].as<int>();
   if (runs < 0 || runs > 1000) throw InputError("--runs " + std::to_string(runs) + " must be in [0, 1000]");
   const std::uint64_t seed = vm["seed"].as<unsigned long long>();
-  const std::string out = vm["out"].as<std::string>();
-  prepare_output_dir(out);
+  io::Json inputs;
+  std::vector<std::string> path_sums;
+  for (const auto& f : paths) path_sums.push_back(io::file_sha256(f, "--path"));
+  inputs.strings("paths", paths).strings("paths_sha256", path_sums);
+  add_model_input_digests(vm, inputs);
+  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, false);
+  const std::string out = dir->path();
+  interrupt_flag();
 
   model::Params base = rc.params;
   base.replay = true;
@@ -102,6 +124,7 @@ int cmd_replay_analysis(int argc, char** argv) {
   std::string timing = "source,kind,cell,exact_s,grid_s,error_s\n";
   const double heading = 60.0 * std::numbers::pi / 180.0;
   for (double L : lengths) {
+    throw_if_interrupted();
     const auto rows = experiment::straight_path(base, L, heading, base.reward_duration);
     const std::string src = "straight_" + num(L) + "m";
     for (const auto& [name, p] : conds) {
@@ -142,12 +165,14 @@ int cmd_replay_analysis(int argc, char** argv) {
   }
   for (std::size_t i = 0; i < path_rows.size(); ++i)
     for (const auto& [name, p] : conds) {
+      throw_if_interrupted();
       auto ev = experiment::analyse_path(p, path_rows[i], std::filesystem::path(paths[i]).stem().string(), name, seed);
       events.insert(events.end(), ev.begin(), ev.end());
     }
   // Closed-loop trials (continuous protocol, fast plain Euler network; the goal entry is exact),
   // each trial's path traced on a fresh network.
   for (int k = 0; k < runs; ++k) {
+    throw_if_interrupted();
     model::Params loop = base;
     loop.integrator = model::Integrator::euler;
     loop.euler_scheme = model::EulerScheme::plain;
@@ -196,9 +221,12 @@ int cmd_replay_analysis(int argc, char** argv) {
       .raw("build", io::build_info_json())
       .str("preset", rc.preset)
       .integer("seed", static_cast<long long>(seed))
+      .raw("inputs", inputs.dump())
       .raw("config", io::params_json(rc.params))
       .integer("events", long(events.size()));
   io::write_text(out + "/manifest.json", m.dump() + "\n");
+  throw_if_interrupted();
+  dir->commit();
   std::cerr << "replay-analysis: " << events.size() << " replay events, wrote " << out << "\n";
   return 0;
 }

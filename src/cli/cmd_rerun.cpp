@@ -1,60 +1,48 @@
 // revreplay rerun: repeat a run from its manifest.json into a new directory. The manifest holds
-// the exact argv and working directory, and the checksums of the input files; the same binary
-// and libraries then give byte-identical results (docs/cli.md: limits of the guarantee).
+// the exact argv and working directory, and the SHA-256 of every input file; those are checked
+// before anything runs, and the same binary and libraries then give byte-identical results
+// (docs/cli.md: limits of the guarantee).
 #include <unistd.h>
 
 #include <filesystem>
-#include <fstream>
 #include <iostream>
-#include <sstream>
+#include <nlohmann/json.hpp>
+#include <set>
 
 #include "cli/common.hpp"
-#include "io/manifest.hpp"
+#include "io/config.hpp"
+#include "io/integrity.hpp"
 #include "model/errors.hpp"
 
 namespace revreplay::cli {
 namespace {
 
-// The JSON string starting at s[i] (a quote); advances i past it.
-std::string json_string(const std::string& s, std::size_t& i) {
-  std::string out;
-  if (i >= s.size() || s[i] != '"') throw InputError("manifest: expected a string");
-  for (++i; i < s.size(); ++i) {
-    const char c = s[i];
-    if (c == '"') {
-      ++i;
-      return out;
-    }
-    if (c != '\\') {
-      out += c;
-      continue;
-    }
-    if (++i >= s.size()) break;
-    switch (s[i]) {
-      case 'n': out += '\n'; break;
-      case 't': out += '\t'; break;
-      case 'r': out += '\r'; break;
-      case 'u': {
-        if (i + 4 >= s.size()) throw InputError("manifest: truncated \\u escape");
-        out += char(std::stoi(s.substr(i + 1, 4), nullptr, 16));
-        i += 4;
-        break;
-      }
-      default: out += s[i];
-    }
+using nlohmann::json;
+
+// A manifest's string, or throw naming the key.
+std::string string_at(const json& m, const std::string& key, const std::string& where) {
+  const auto it = m.find(key);
+  if (it == m.end() || !it->is_string()) throw InputError(where + ": \"" + key + "\" is missing or not a string");
+  return it->get<std::string>();
+}
+
+// path/digest pairs of one input entry: "key": "path" + "key_sha256": "hex", or arrays of both.
+void collect(const json& obj, const std::string& key, const std::string& where,
+             std::vector<std::pair<std::string, std::string>>& out) {
+  const json& sums = obj.at(key + "_sha256");
+  const auto files = obj.find(key);
+  if (files == obj.end()) throw InputError(where + ": \"" + key + "_sha256\" without \"" + key + "\"");
+  if (sums.is_string() && files->is_string()) {
+    out.emplace_back(files->get<std::string>(), sums.get<std::string>());
+    return;
   }
-  throw InputError("manifest: unterminated string");
-}
-
-std::size_t find_key(const std::string& s, const std::string& key) {
-  const std::size_t k = s.find("\"" + key + "\":");
-  return k == std::string::npos ? k : s.find_first_not_of(" \n", k + key.size() + 3);
-}
-
-std::string string_value(const std::string& s, const std::string& key) {
-  std::size_t i = find_key(s, key);
-  if (i == std::string::npos) return "";
-  return json_string(s, i);
+  if (!sums.is_array() || !files->is_array() || sums.size() != files->size())
+    throw InputError(where + ": \"" + key + "\" and \"" + key + "_sha256\" do not match (one path per digest)");
+  for (std::size_t i = 0; i < sums.size(); ++i) {
+    if (!sums[i].is_string() || !(*files)[i].is_string())
+      throw InputError(where + ": \"" + key + "\"[" + std::to_string(i) + "] is not a string");
+    out.emplace_back((*files)[i].get<std::string>(), sums[i].get<std::string>());
+  }
 }
 
 }  // namespace
@@ -70,55 +58,79 @@ std::string current_dir() {
   return std::filesystem::current_path(ec).string();
 }
 
+RerunManifest parse_rerun_manifest(const std::string& text, const std::string& where) {
+  json m;
+  try {
+    m = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw InputError(where + ": not valid JSON (" + std::string(e.what()) + ")");
+  }
+  if (!m.is_object()) throw InputError(where + ": not a JSON object (not a revreplay manifest)");
+  if (!m.contains("argv") || !m["argv"].is_array()) throw InputError(where + ": no \"argv\" (written by an older revreplay?)");
+  RerunManifest out;
+  for (const json& a : m["argv"]) {
+    if (!a.is_string()) throw InputError(where + ": \"argv\" holds a non-string");
+    out.argv.push_back(a.get<std::string>());
+  }
+  // Only the commands that write a manifest can be repeated; a manifest naming `rerun` (or
+  // anything else) would otherwise make rerun call itself, or run what no run wrote.
+  static const std::set<std::string> repeatable = {"run", "sweep", "merge", "trace", "accuracy", "replay-analysis"};
+  if (out.argv.size() < 2 || !repeatable.count(out.argv[1]))
+    throw InputError(where + ": \"argv\" names " +
+                     (out.argv.size() < 2 ? std::string("no command") : "'" + io::shown(out.argv[1]) + "'") +
+                     "; rerun repeats run, sweep, merge, trace, accuracy or replay-analysis");
+  if (m.contains("cwd")) out.cwd = string_at(m, "cwd", where);
+  // Every input with its digest: "key" + "key_sha256" in "inputs" (strings or arrays).
+  if (m.contains("inputs")) {
+    const json& in = m["inputs"];
+    if (!in.is_object()) throw InputError(where + ": \"inputs\" is not an object");
+    const std::string suffix = "_sha256";
+    for (const auto& item : in.items()) {
+      const std::string& key = item.key();
+      if (key.size() > suffix.size() && key.compare(key.size() - suffix.size(), suffix.size(), suffix) == 0)
+        collect(in, key.substr(0, key.size() - suffix.size()), where + " inputs", out.inputs);
+    }
+  }
+  return out;
+}
+
 int cmd_rerun(int argc, char** argv) {
   po::options_description desc("rerun options");
   desc.add_options()
       ("manifest", po::value<std::string>(), "manifest.json of the run to repeat")
-      ("out", po::value<std::string>(), "new output directory");
+      ("out", po::value<std::string>(), "new output directory (must be absent or empty, unless --force)")
+      ("force", "replace the contents of a non-empty --out");
   po::variables_map vm;
   if (!parse(argc, argv, desc, vm, "usage: revreplay rerun --manifest DIR/manifest.json --out NEW_DIR")) return 0;
   if (!vm.count("manifest") || !vm.count("out")) throw InputError("--manifest and --out are required (see --help)");
-  std::ifstream f(vm["manifest"].as<std::string>());
-  if (!f) throw InputError("--manifest '" + vm["manifest"].as<std::string>() + "' cannot be opened");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  const std::string m = ss.str();
-  std::size_t i = find_key(m, "argv");
-  if (i == std::string::npos || m[i] != '[') throw InputError("manifest: no \"argv\" (written by an older revreplay?)");
-  std::vector<std::string> args;
-  for (++i; i < m.size();) {
-    i = m.find_first_not_of(" \n,", i);
-    if (i == std::string::npos || m[i] == ']') break;
-    args.push_back(json_string(m, i));
-  }
-  if (args.size() < 2) throw InputError("manifest: \"argv\" is empty");
-  const std::string cwd = string_value(m, "cwd");
-  // The inputs must be the ones that were used.
-  for (const auto& [file_key, sum_key] : {std::pair<std::string, std::string>{"trajectory", "trajectory_fnv1a64"},
-                                          {"weights", "weights_fnv1a64"}, {"sweep_file", "sweep_file_fnv1a64"}}) {
-    const std::string sum = string_value(m, sum_key);
-    if (sum.empty()) continue;
-    std::string file = string_value(m, file_key);
-    if (!cwd.empty() && !file.empty() && file.front() != '/') file = cwd + "/" + file;
-    if (io::file_checksum(file) != sum)
-      throw InputError("rerun: input '" + file + "' has changed since the run (checksum " + sum + ")");
+  const std::string where = vm["manifest"].as<std::string>();
+  const RerunManifest m = parse_rerun_manifest(io::read_file(where, "--manifest"), where);
+  const std::vector<std::string>& args = m.argv;
+  const std::string& cwd = m.cwd;
+  const auto& files = m.inputs;
+  for (const auto& [file, sum] : files) {
+    std::string path = file;
+    if (!cwd.empty() && !path.empty() && path.front() != '/') path = cwd + "/" + path;
+    const std::string now = io::file_sha256(path, "rerun input");
+    if (now != sum)
+      throw InputError("rerun: input '" + io::shown(path, 200) + "' has changed since the run (sha256 " + sum.substr(0, 16) +
+                       "... then, " + now.substr(0, 16) + "... now)");
   }
   const std::string out = std::filesystem::absolute(vm["out"].as<std::string>()).string();
   std::vector<std::string> next;
   for (std::size_t k = 1; k < args.size(); ++k) {
-    if (args[k] == "--resume") continue;
+    // The new directory's ownership is decided here, not by the old run's flags.
+    if (args[k] == "--resume" || args[k] == "--force") continue;
     if (args[k] == "--out" && k + 1 < args.size()) {
-      next.push_back("--out");
-      next.push_back(out);
       ++k;
       continue;
     }
-    if (args[k].rfind("--out=", 0) == 0) {
-      next.push_back("--out=" + out);
-      continue;
-    }
+    if (args[k].rfind("--out=", 0) == 0) continue;
     next.push_back(args[k]);
   }
+  next.push_back("--out");
+  next.push_back(out);
+  if (vm.count("force")) next.push_back("--force");
   if (!cwd.empty() && chdir(cwd.c_str()) != 0) throw InputError("rerun: cannot enter the run's directory '" + cwd + "'");
   std::vector<char*> cargv;
   std::string self = "revreplay";

@@ -16,10 +16,12 @@ constexpr const char* kUsage =
     "usage: revreplay run --out DIR [--preset reference|paper] [--replay on|off] [--tau-e S] [--eta X]\n"
     "                     [--trials 20] [--experiments 40] [--seed N] [--threads N]\n"
     "                     [--body ode|kinematic] [--integrator cvode|euler] [--record-trajectory]\n"
-    "                     [--record-weights] [--resume] [--set key=value ...]\n"
+    "                     [--record-weights] [--resume | --force] [--set key=value ...]\n"
     "\n"
     "Runs independent experiments (new random weights each) of the water-maze task and writes\n"
-    "DIR/trials.csv (one row per trial) and DIR/manifest.json. Results do not depend on --threads.";
+    "DIR/trials.csv (one row per trial) and DIR/manifest.json. Results do not depend on --threads.\n"
+    "A non-empty DIR is refused unless --resume (its finished experiments are checked to be of this\n"
+    "configuration and kept) or --force (it is replaced).";
 
 }  // namespace
 
@@ -34,8 +36,8 @@ int cmd_run(int argc, char** argv) {
       ("body", po::value<std::string>(), "robot body: ode|kinematic (body.model)")
       ("record-trajectory", "write every pose (10 ms) and event to DIR/trajectories/")
       ("record-weights", "write the weights at the start and after every trial to DIR/weights/")
-      ("resume", "keep the experiments already finished in DIR and run the rest")
       ("quiet", "no progress line");
+  add_output_options(desc, true);
   add_model_options(desc);
   po::variables_map vm;
   if (!parse(argc, argv, desc, vm, kUsage)) return 0;
@@ -65,9 +67,12 @@ int cmd_run(int argc, char** argv) {
   if (spec.experiments < 1 || spec.experiments > 10000000)
     throw InputError("--experiments " + std::to_string(spec.experiments) + " must be in [1, 10000000]");
   if (spec.threads < 1 || spec.threads > 1024) throw InputError("--threads " + std::to_string(spec.threads) + " must be in [1, 1024]");
-  prepare_output_dir(spec.out);
+  io::Json inputs;
+  add_model_input_digests(vm, inputs);
+  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, true);
+  dir->keep_on_failure();  // finished experiments stay for --resume
 
-  std::atomic<bool>& stop = experiment::install_interrupt_handler();
+  const std::atomic<bool>& stop = interrupt_flag();
   const std::string started = io::now_utc();
   const experiment::RunOutcome o = experiment::run_experiments(spec, stop);
   experiment::write_trials(spec.out, o);
@@ -97,9 +102,11 @@ int cmd_run(int argc, char** argv) {
       .str("preset", rc.preset)
       .raw("overrides", overrides.dump())
       .integer("seed", static_cast<long long>(spec.seed))
+      .raw("inputs", inputs.dump())
+      .str("config_sha256", experiment::run_provenance(spec).digest)
       .raw("config", io::params_json(rc.params))
       .raw("run", run.dump())
-      .strings("files", {"trials.csv", "parts/"});
+      .strings("files", {"trials.csv", "parts/", "provenance.json"});
   io::write_text(spec.out + "/manifest.json", m.dump() + "\n");
   std::cerr << "run: " << o.completed << "/" << spec.experiments << " experiments (" << o.resumed << " resumed), "
             << o.simulated_seconds << " s simulated in " << o.wall_seconds << " s";
@@ -107,6 +114,7 @@ int cmd_run(int argc, char** argv) {
   if (o.interrupted) std::cerr << ", interrupted";
   std::cerr << ", wrote " << spec.out << "\n";
   if (o.interrupted) return 128 + (experiment::interrupt_signal() ? experiment::interrupt_signal() : SIGINT);
+  dir->commit();
   return o.failures.empty() ? 0 : 3;
 }
 

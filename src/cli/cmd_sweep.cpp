@@ -1,11 +1,15 @@
 // revreplay sweep / merge: grids of conditions x experiments (experiment/sweep.hpp).
+#include <algorithm>
 #include <csignal>
+#include <filesystem>
 #include <iostream>
 #include <thread>
 
 #include "cli/common.hpp"
 #include "experiment/runner.hpp"
 #include "experiment/sweep.hpp"
+#include "io/config.hpp"
+#include "io/integrity.hpp"
 #include "io/manifest.hpp"
 #include "model/errors.hpp"
 
@@ -14,13 +18,13 @@ namespace {
 
 constexpr const char* kSweepUsage =
     "usage: revreplay sweep --config experiments/<name>.ini --out DIR [--threads N]\n"
-    "                       [--shard K/N] [--resume] [--dry-run]\n"
+    "                       [--shard K/N] [--resume | --force] [--dry-run]\n"
     "\n"
     "Runs every (condition, experiment) of a sweep file; writes DIR/<condition>/trials.csv,\n"
     "DIR/trials_all.csv, DIR/summary.csv and DIR/manifest.json.";
 
 constexpr const char* kMergeUsage =
-    "usage: revreplay merge --config experiments/<name>.ini --out DIR SHARD_DIR...\n"
+    "usage: revreplay merge --config experiments/<name>.ini [--set ...] --out DIR [--force] SHARD_DIR...\n"
     "\n"
     "Combines the shard directories of one sweep into DIR (the same files a single run writes).";
 
@@ -48,6 +52,17 @@ std::string manifest(const experiment::SweepConfig& cfg, const std::string& comm
         .integer("threads", threads)
         .str("shard", shard);
   }
+  // Every input file: the sweep file, and the presets it names that are files.
+  io::Json inputs;
+  inputs.str("sweep_file", cfg.path).str("sweep_file_sha256", io::file_sha256(cfg.path, "sweep config"));
+  std::vector<std::string> preset_files, preset_sums;
+  for (const auto& c : cfg.conditions)
+    if (io::embedded_preset(c.preset).empty() &&
+        std::find(preset_files.begin(), preset_files.end(), c.preset) == preset_files.end()) {
+      preset_files.push_back(c.preset);
+      preset_sums.push_back(io::file_sha256(c.preset, "sweep preset"));
+    }
+  if (!preset_files.empty()) inputs.strings("presets", preset_files).strings("presets_sha256", preset_sums);
   io::Json m;
   m.str("tool", "revreplay")
       .str("command", o ? "sweep" : "merge")
@@ -56,8 +71,7 @@ std::string manifest(const experiment::SweepConfig& cfg, const std::string& comm
       .str("cwd", current_dir())
       .str("started_at", started)
       .raw("build", io::build_info_json())
-      .str("sweep_file", cfg.path)
-      .str("sweep_file_fnv1a64", io::file_checksum(cfg.path))
+      .raw("inputs", inputs.dump())
       .str("name", cfg.name)
       .integer("experiments", cfg.experiments)
       .integer("trials", cfg.trials)
@@ -77,10 +91,10 @@ int cmd_sweep(int argc, char** argv) {
       ("out", po::value<std::string>(), "output directory")
       ("threads", po::value<int>()->default_value(int(std::max(1u, std::thread::hardware_concurrency()))), "worker threads")
       ("shard", po::value<std::string>()->default_value("1/1"), "run the K-th of N disjoint slices (K/N)")
-      ("resume", "skip the (condition, experiment) items already finished in DIR")
       ("set", po::value<std::vector<std::string>>()->composing(), "override a parameter in every condition (key=value)")
       ("dry-run", "list the conditions and the work, run nothing")
       ("quiet", "no progress line");
+  add_output_options(desc, true);
   po::variables_map vm;
   if (!parse(argc, argv, desc, vm, kSweepUsage)) return 0;
   if (!vm.count("config")) throw InputError("--config is required (see --help)");
@@ -97,8 +111,9 @@ int cmd_sweep(int argc, char** argv) {
   }
   if (!vm.count("out")) throw InputError("--out is required (see --help)");
   const std::string out = vm["out"].as<std::string>();
-  prepare_output_dir(out);
-  std::atomic<bool>& stop = experiment::install_interrupt_handler();
+  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, true);
+  dir->keep_on_failure();  // finished items stay for --resume
+  const std::atomic<bool>& stop = interrupt_flag();
   const std::string started = io::now_utc();
   const experiment::SweepOutcome o = experiment::run_sweep(cfg, out, threads, shard, vm.count("resume") > 0,
                                                            vm.count("quiet") > 0, stop);
@@ -110,6 +125,7 @@ int cmd_sweep(int argc, char** argv) {
   if (o.interrupted) std::cerr << ", interrupted";
   std::cerr << ", wrote " << out << "\n";
   if (o.interrupted) return 128 + (experiment::interrupt_signal() ? experiment::interrupt_signal() : SIGINT);
+  dir->commit();
   return o.failed ? 3 : 0;
 }
 
@@ -120,6 +136,7 @@ int cmd_merge(int argc, char** argv) {
       ("set", po::value<std::vector<std::string>>()->composing(), "the --set overrides the shards ran with")
       ("out", po::value<std::string>(), "output directory")
       ("shards", po::value<std::vector<std::string>>(), "shard directories");
+  add_output_options(desc, false);
   po::positional_options_description pos;
   pos.add("shards", -1);
   po::variables_map vm;
@@ -130,12 +147,17 @@ int cmd_merge(int argc, char** argv) {
   const std::vector<std::string> sets = vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>{};
   const experiment::SweepConfig cfg = experiment::read_sweep(vm["config"].as<std::string>(), sets);
   const std::string out = vm["out"].as<std::string>();
-  prepare_output_dir(out);
+  for (const auto& s : vm["shards"].as<std::vector<std::string>>()) {
+    std::error_code ec;
+    if (std::filesystem::equivalent(s, out, ec)) throw InputError("merge: --out '" + out + "' is one of the shards");
+  }
+  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, false);
   const std::string started = io::now_utc();
   const int n = experiment::merge_shards(cfg, out, vm["shards"].as<std::vector<std::string>>());
   io::write_text(out + "/manifest.json", manifest(cfg, command_line(argc, argv), argv_list(argc, argv), started, nullptr, "", 0));
   const int total = int(cfg.conditions.size()) * cfg.experiments;
   std::cerr << "merge: " << n << "/" << total << " items complete, wrote " << out << "\n";
+  dir->commit();
   return n == total ? 0 : 4;
 }
 

@@ -1,5 +1,7 @@
 // revreplay trace: drive the network along a prescribed trajectory (sim/trace.hpp) and record it.
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <iostream>
 #include <set>
 
@@ -41,6 +43,15 @@ class CsvSink final : public sim::TraceSink {
   void sample(const sim::TraceSample& s) override {
     using model::kAction;
     using model::kPlace;
+    // Nothing non-finite is ever written: the first bad value stops the trace (exit 3).
+    check(s.t, "rate", s.x, kPlace);
+    check(s.t, "I", s.I, kPlace);
+    check(s.t, "psi", s.psi, kPlace);
+    check(s.t, "D", s.D, kPlace);
+    check(s.t, "F", s.F, kPlace);
+    check(s.t, "I_place", s.place_input, kPlace);
+    check(s.t, "ytilde", s.ytilde, kAction);
+    check(s.t, "y", s.y, kAction);
     rates_.row(s.t, s.x, kPlace);
     currents_.row(s.t, s.I, kPlace);
     psi_.row(s.t, s.psi, kPlace);
@@ -55,7 +66,22 @@ class CsvSink final : public sim::TraceSink {
     io::append_number(line, t);
     events_.line(line + "," + name);
   }
-  void snapshot(std::size_t k, double, const double* W, const double* e) override {
+  static void check(double t, const char* block, const double* v, int n) {
+    for (int i = 0; i < n; ++i)
+      if (!std::isfinite(v[i]))
+        throw NumericalError("non-finite value at t = " + std::to_string(t) + " s: " + block + "_" + std::to_string(i) +
+                             " = " + std::to_string(v[i]) + " (a step too large for the dynamics? try a smaller --dt or CVODE)");
+  }
+  static void check_matrix(double t, const char* block, const double* W) {
+    for (int n = 0; n < model::kSyn; ++n)
+      if (!std::isfinite(W[n]))
+        throw NumericalError("non-finite value at t = " + std::to_string(t) + " s: " + block + "[action " +
+                             std::to_string(n % model::kAction) + ", place " + std::to_string(n / model::kAction) + "]");
+  }
+  void snapshot(std::size_t k, double t, const double* W, const double* e) override {
+    check_matrix(t, "W", W);
+    check_matrix(t, "e", e);
+    (void)t;
     io::write_matrix(dir_ + "/weights_t" + tokens_[k] + ".csv", W);
     io::write_matrix(dir_ + "/elig_t" + tokens_[k] + ".csv", e);
     written_.push_back("weights_t" + tokens_[k] + ".csv");
@@ -83,7 +109,9 @@ int cmd_trace(int argc, char** argv) {
       ("weights", po::value<std::string>(), "initial weights CSV, 72 rows x 100 columns (default: drawn from --seed)")
       ("seed", po::value<unsigned long long>()->default_value(1), "seed of the initial weights and of any decision sampling")
       ("sample-dt", po::value<double>()->default_value(0.01), "sampling interval of the recordings (s)")
-      ("snapshot-at", po::value<std::string>(), "comma-separated times for weights_t<t>.csv / elig_t<t>.csv");
+      ("snapshot-at", po::value<std::string>(), "comma-separated times for weights_t<t>.csv / elig_t<t>.csv")
+      ("max-output-gb", po::value<double>()->default_value(4.0), "refuse to write more than this many GB of recordings");
+  add_output_options(desc, false);
   add_model_options(desc);
   po::variables_map vm;
   if (!parse(argc, argv, desc, vm, kUsage)) return 0;
@@ -120,23 +148,46 @@ int cmd_trace(int argc, char** argv) {
       if (!unique.insert(tokens[k]).second) throw InputError("--snapshot-at " + tokens[k] + " is given twice");
     }
   }
-  const std::string out = vm["out"].as<std::string>();
-  prepare_output_dir(out);
+  // What the recordings will take: one row of 745 numbers (~21 bytes each) per sample.
+  {
+    const double span = rows.back().t - rows.front().t;
+    const bool published = rc.params.integrator == model::Integrator::euler && rc.params.euler_scheme == model::EulerScheme::published;
+    double samples = std::floor(span / spec.sample_dt) + 1;
+    if (published) samples = std::min(samples, double(rows.size()));
+    const double bytes = samples * (6.0 * model::kPlace + 2.0 * model::kAction + 1.0) * 21.0;
+    const double limit = vm["max-output-gb"].as<double>();
+    if (!(limit > 0)) throw InputError("--max-output-gb must be > 0");
+    if (bytes > limit * 1e9) {
+      const double dt_needed = span / std::max(1.0, limit * 1e9 / ((6.0 * model::kPlace + 2.0 * model::kAction + 1.0) * 21.0));
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "the recordings would take about %.1f GB (%.0f samples); raise --sample-dt to at least %.3g s, or "
+                    "--max-output-gb", bytes / 1e9, samples, dt_needed);
+      throw InputError(buf);
+    }
+  }
+  io::Json inputs;
+  inputs.str("trajectory", traj_path).str("trajectory_sha256", io::file_sha256(traj_path, "--trajectory")).integer("rows", long(rows.size()));
+  inputs.str("weights", weights_source);
+  if (weights_source != "seed") inputs.str("weights_sha256", io::file_sha256(weights_source, "--weights"));
+  add_model_input_digests(vm, inputs);
+  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, false);
+  const std::string out = dir->path();
 
   // ---- run
+  spec.stop = &interrupt_flag();
   const auto started = std::chrono::steady_clock::now();
   CsvSink sink(out, tokens);
   const sim::TraceResult res = sim::run_trace(net, rows, W0.data(), spec, sink);
+  if (res.interrupted) throw_if_interrupted();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  CsvSink::check_matrix(rows.back().t, "W", res.W_final.data());
+  CsvSink::check_matrix(rows.back().t, "e", res.e_final.data());
   io::write_matrix(out + "/weights_final.csv", res.W_final.data());
   io::write_matrix(out + "/elig_final.csv", res.e_final.data());
   sink.commit();
 
   const double simulated = rows.back().t - rows.front().t;
-  io::Json inputs;
-  inputs.str("trajectory", traj_path).str("trajectory_fnv1a64", io::file_checksum(traj_path)).integer("rows", long(rows.size()));
-  inputs.str("weights", weights_source);
-  if (weights_source != "seed") inputs.str("weights_fnv1a64", io::file_checksum(weights_source));
   io::Json overrides;
   for (const auto& [k, v] : rc.overrides) overrides.str(k, v);
   io::Json run;
@@ -173,6 +224,8 @@ int cmd_trace(int argc, char** argv) {
       .raw("run", run.dump())
       .strings("files", files);
   io::write_text(out + "/manifest.json", m.dump() + "\n");
+  throw_if_interrupted();  // (a signal during the writing)
+  dir->commit();
   std::cerr << "trace: " << rows.size() << " rows, " << simulated << " s simulated in " << wall << " s ("
             << (wall > 0 ? simulated / wall : 0) << "x real time, " << res.integrator << "), wrote " << out << "\n";
   return 0;

@@ -2,10 +2,13 @@
 
 #include <charconv>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 
+#include "experiment/runner.hpp"
+#include "io/integrity.hpp"
 #include "model/errors.hpp"
 
 namespace revreplay::cli {
@@ -41,12 +44,24 @@ void add_model_options(po::options_description& desc) {
 }
 
 io::ResolvedConfig resolve_model(const po::variables_map& vm) {
-  std::vector<std::string> overrides;
-  if (vm.count("set")) overrides = vm["set"].as<std::vector<std::string>>();
+  std::vector<std::string> overrides, sources;
+  if (vm.count("set"))
+    for (const auto& o : vm["set"].as<std::vector<std::string>>()) {
+      overrides.push_back(o);
+      sources.push_back("--set '" + io::shown(o) + "'");
+    }
   for (const auto& s : kShortcuts)
     if (vm.count(s.option)) {
       std::string v = vm[s.option].as<std::string>();
       overrides.push_back(std::string(s.key) + "=" + v);
+      sources.push_back("--" + std::string(s.option) + " '" + io::shown(v) + "'");
+    }
+  // One key set twice on the command line would silently keep the last: refuse.
+  for (std::size_t i = 0; i < overrides.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j) {
+      const std::string a = io::trim_copy(overrides[i].substr(0, overrides[i].find('=')));
+      const std::string b = io::trim_copy(overrides[j].substr(0, overrides[j].find('=')));
+      if (a == b) throw InputError(sources[j] + " and " + sources[i] + " both set '" + io::shown(a) + "'; give it once");
     }
   io::ResolvedConfig rc = io::resolve(vm["preset"].as<std::string>(), {}, false);
   if (vm.count("config")) {
@@ -90,18 +105,39 @@ std::string command_line(int argc, char** argv) {
   return s;
 }
 
-void prepare_output_dir(const std::string& dir) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (dir.empty()) throw InputError("--out is required");
-  fs::create_directories(dir, ec);
-  if (ec || !fs::is_directory(dir)) throw InputError("--out '" + dir + "': cannot create directory (" + ec.message() + ")");
-  const std::string probe = dir + "/.revreplay_write_test";
-  std::FILE* f = std::fopen(probe.c_str(), "wb");
-  bool ok = f && std::fwrite("x", 1, 1, f) == 1;
-  if (f) ok = (std::fclose(f) == 0) && ok;
-  fs::remove(probe, ec);
-  if (!ok) throw InputError("--out '" + dir + "': directory is not writable (or the disk is full)");
+void add_output_options(po::options_description& desc, bool resumable) {
+  desc.add_options()("force", "replace the contents of a non-empty --out directory");
+  if (resumable) desc.add_options()("resume", "continue the run in --out (its finished parts are checked and kept)");
+}
+
+std::unique_ptr<io::OutputDir> claim_output(const po::variables_map& vm, bool resumable) {
+  if (!vm.count("out")) throw InputError("--out is required (see --help)");
+  const bool resume = resumable && vm.count("resume");
+  const bool force = vm.count("force") > 0;
+  if (resume && force) throw InputError("--resume and --force exclude each other (keep the run, or replace it)");
+  const io::OutputDir::Mode mode = resume ? io::OutputDir::Mode::resume
+                                          : (force ? io::OutputDir::Mode::force : io::OutputDir::Mode::fresh);
+  return std::make_unique<io::OutputDir>(vm["out"].as<std::string>(), mode);
+}
+
+const std::atomic<bool>& interrupt_flag() {
+  static const std::atomic<bool>& flag = experiment::install_interrupt_handler();
+  return flag;
+}
+
+void throw_if_interrupted() {
+  if (interrupt_flag().load()) throw Interrupted(experiment::interrupt_signal() ? experiment::interrupt_signal() : SIGINT);
+}
+
+void add_model_input_digests(const po::variables_map& vm, io::Json& inputs) {
+  const std::string preset = vm["preset"].as<std::string>();
+  if (io::embedded_preset(preset).empty()) inputs.str("preset", preset).str("preset_sha256", io::file_sha256(preset, "--preset"));
+  if (vm.count("config")) {
+    std::vector<std::string> files = vm["config"].as<std::vector<std::string>>();
+    std::vector<std::string> sums;
+    for (const auto& f : files) sums.push_back(io::file_sha256(f, "--config file"));
+    inputs.strings("config", files).strings("config_sha256", sums);
+  }
 }
 
 std::vector<double> parse_number_list(const std::string& text, const std::string& option,
@@ -118,7 +154,11 @@ std::vector<double> parse_number_list(const std::string& text, const std::string
     double v = 0;
     const auto [p, ec] = std::from_chars(tok.data(), tok.data() + tok.size(), v);
     if (tok.empty() || ec != std::errc() || p != tok.data() + tok.size() || !std::isfinite(v))
-      throw InputError("--" + option + " value '" + tok + "' is not a finite number");
+      throw InputError("--" + option + " value '" + io::shown(tok) + "' is not a finite number");
+    for (std::size_t k = 0; k < out.size(); ++k)
+      if (out[k] == v)
+        throw InputError("--" + option + " lists " + tok + " twice (entries " + std::to_string(k + 1) + " and " +
+                         std::to_string(out.size() + 1) + ")");
     out.push_back(v);
     if (tokens) tokens->push_back(tok);
     start = end + 1;

@@ -7,7 +7,12 @@
 #include <string>
 #include <vector>
 
+#include <atomic>
+#include <memory>
+
 #include "io/config.hpp"
+#include "io/integrity.hpp"
+#include "io/manifest.hpp"
 
 namespace revreplay::cli {
 
@@ -31,10 +36,30 @@ bool parse(int argc, char** argv, const po::options_description& desc, po::varia
 std::string command_line(int argc, char** argv);
 std::vector<std::string> argv_list(int argc, char** argv);
 std::string current_dir();
-// Create DIR (and parents) and check that a file can be written there; InputError if not.
-void prepare_output_dir(const std::string& dir);
+// Adds --force (and, if `resumable`, --resume) to desc.
+void add_output_options(po::options_description& desc, bool resumable);
+// Claims --out: created if absent, locked against a second process, refused if not empty unless
+// --resume (when allowed) or --force (which replaces it). Call commit() when the outputs are done.
+std::unique_ptr<io::OutputDir> claim_output(const po::variables_map& vm, bool resumable);
+// SIGINT/SIGTERM set a flag that long loops poll (experiment::install_interrupt_handler);
+// throws Interrupted if it is set.
+const std::atomic<bool>& interrupt_flag();
+void throw_if_interrupted();
+// The SHA-256 of every input file named by the model options (a preset path, --config files):
+// key -> "path", key + "_sha256" -> digest, for the manifest.
+void add_model_input_digests(const po::variables_map& vm, io::Json& inputs);
 std::vector<double> parse_number_list(const std::string& text, const std::string& option,
                                       std::vector<std::string>* tokens = nullptr);
+
+// What `rerun` needs from a manifest.json: the argv (a repeatable command), the working
+// directory, and every input file with its recorded SHA-256. InputError naming `where` if the
+// text is not such a manifest.
+struct RerunManifest {
+  std::vector<std::string> argv;
+  std::string cwd;
+  std::vector<std::pair<std::string, std::string>> inputs;  // path, sha256
+};
+RerunManifest parse_rerun_manifest(const std::string& text, const std::string& where);
 
 int cmd_trace(int argc, char** argv);
 int cmd_run(int argc, char** argv);

@@ -2,7 +2,8 @@
 // headless. One small file per subcommand in src/cli/.
 //
 // Exit codes: 0 success, 1 other failure (I/O), 2 bad input (nothing written), 3 numerical
-// failure (integration error or non-finite state).
+// failure (integration error or non-finite state), 4 merge with items missing, 128 + signal when
+// interrupted (docs/cli.md).
 #include <cstring>
 #include <iostream>
 
@@ -54,8 +55,11 @@ int main(int argc, char** argv) {
       std::cerr << "revreplay " << name << ": error: " << e.what() << "\n";
       return 2;
     } catch (const revreplay::NumericalError& e) {
-      std::cerr << "revreplay " << name << ": numerical failure: " << e.what() << "\n";
+      std::cerr << "revreplay " << name << ": numerical failure: " << e.what() << " (nothing was written)\n";
       return 3;
+    } catch (const revreplay::Interrupted& e) {
+      std::cerr << "revreplay " << name << ": interrupted (signal " << e.signal << "); nothing was written\n";
+      return 128 + e.signal;
     } catch (const std::exception& e) {
       std::cerr << "revreplay " << name << ": failure: " << e.what() << "\n";
       return 1;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -170,11 +171,13 @@ AccuracyResult run_accuracy(const model::Params& base, const std::vector<sim::Tr
     ts2.sample_dt = g;
     ts2.snapshot_times = res.times;
     ts2.seed = spec.seed;
+    ts2.stop = spec.stop;
     const auto c0 = std::chrono::steady_clock::now();
     const sim::TraceResult tr = sim::run_trace(net, rr, W0.data(), ts2, cap);
     wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
     steps = tr.stats.steps;
     evals = tr.stats.rhs_evals;
+    if (tr.interrupted) throw Interrupted(SIGINT);
     for (std::size_t k = 0; k < res.times.size(); ++k)
       if (!cap.got[k]) throw NumericalError("accuracy: no sample at t = " + std::to_string(res.times[k]));
     return cap.at;

@@ -7,6 +7,7 @@
 // every reward period.
 #pragma once
 
+#include <atomic>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,7 @@ struct AccuracySpec {
   std::vector<double> rtols = {1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9};
   double ref_rtol = 1e-10, check_rtol = 1e-11;
   std::uint64_t seed = 1;
+  const std::atomic<bool>* stop = nullptr;  // polled; when set the study stops (the result is incomplete)
 };
 
 extern const char* const kBlockNames[7];

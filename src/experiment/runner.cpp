@@ -2,7 +2,10 @@
 
 #include <unistd.h>
 
+#include <charconv>
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -14,6 +17,7 @@
 #include <thread>
 
 #include "io/csv.hpp"
+#include "io/integrity.hpp"
 #include "io/manifest.hpp"
 #include "model/errors.hpp"
 
@@ -45,34 +49,131 @@ std::string num(double v) {
 
 }  // namespace
 
-// Parses a part file back into trial records (resume).
-bool read_part(const std::string& path, int trials, std::vector<sim::TrialRecord>& out) {
-  std::ifstream f(path);
-  if (!f) return false;
+namespace {
+
+// Field k of a part's row, as a number or an integer; InputError naming file, line, column.
+struct RowReader {
+  const std::string& path;
+  int line;
+  const std::vector<std::string>& v;
+  const std::vector<std::string>& names;
+  std::string at(std::size_t k) const {
+    return path + ":" + std::to_string(line) + ":" + std::to_string(k + 1) + " (" + names[k] + ")";
+  }
+  double real(std::size_t k) const {
+    double x = 0;
+    const std::string& t = v[k];
+    const auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), x);
+    if (t.empty() || ec != std::errc() || p != t.data() + t.size() || !std::isfinite(x))
+      throw InputError(at(k) + ": value '" + io::shown(t) + "' is not a finite number");
+    return x;
+  }
+  int whole(std::size_t k) const {
+    const double x = real(k);
+    if (x != std::floor(x) || std::fabs(x) > 2e9) throw InputError(at(k) + ": value '" + io::shown(v[k]) + "' is not a whole number");
+    return int(x);
+  }
+};
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> v;
+  std::string tok;
+  std::stringstream ss(line);
+  while (std::getline(ss, tok, ',')) v.push_back(tok);
+  if (!line.empty() && line.back() == ',') v.emplace_back();
+  return v;
+}
+
+}  // namespace
+
+std::string part_provenance_line(const std::string& digest) { return "# revreplay part config_sha256=" + digest; }
+
+// Parses a part file back into trial records (resume, assemble, merge), checking everything.
+bool read_part(const std::string& path, int experiment, int trials, const std::string& digest,
+               std::vector<sim::TrialRecord>& out) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return false;
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw InputError("part '" + path + "' cannot be opened");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  parse_part(ss.str(), path, experiment, trials, digest, out);
+  return true;
+}
+
+void parse_part(const std::string& text, const std::string& path, int experiment, int trials, const std::string& digest,
+                std::vector<sim::TrialRecord>& out) {
+  std::istringstream f(text);
   std::string line;
-  if (!std::getline(f, line) || line != trials_header()) return false;
+  int n = 1;
+  if (!std::getline(f, line) || line.rfind("# revreplay part config_sha256=", 0) != 0)
+    throw InputError(path + ":1: not a revreplay part file (no provenance line '# revreplay part config_sha256=...'; "
+                     "written by an older revreplay?)");
+  const std::string found = line.substr(line.find('=') + 1);
+  if (found != digest)
+    throw InputError(path + ": made by another configuration (config sha256 " + io::shown(found, 16) + " there, " +
+                     digest.substr(0, 16) + "... now); nothing was changed");
+  ++n;
+  if (!std::getline(f, line) || line != trials_header())
+    throw InputError(path + ":2: header '" + io::shown(line) + "' is not the trials header '" + trials_header() + "'");
+  const std::vector<std::string> names = split_csv(trials_header());
   out.clear();
   while (std::getline(f, line)) {
+    ++n;
     if (line.empty()) continue;
-    std::stringstream ss(line);
-    std::string tok;
-    std::vector<std::string> v;
-    while (std::getline(ss, tok, ',')) v.push_back(tok);
-    if (v.size() != 10) return false;
-    sim::TrialRecord r;
-    r.experiment = std::stoi(v[0]);
-    r.trial = std::stoi(v[1]);
-    r.time_to_goal = std::stod(v[2]);
-    r.timed_out = v[3] == "1";
-    r.wall_hits = std::stoi(v[4]);
-    r.random_walk_fraction = std::stod(v[5]);
-    r.mean_action_magnitude = std::stod(v[6]);
-    r.replays = std::stoi(v[7]);
-    r.robot_time = std::stod(v[8]);
-    r.pinned_s = std::stod(v[9]);
-    out.push_back(r);
+    const std::vector<std::string> v = split_csv(line);
+    if (v.size() != names.size())
+      throw InputError(path + ":" + std::to_string(n) + ": " + std::to_string(v.size()) + " fields, expected " +
+                       std::to_string(names.size()) + " (line '" + io::shown(line) + "')");
+    const RowReader r{path, n, v, names};
+    sim::TrialRecord t;
+    t.experiment = r.whole(0);
+    t.trial = r.whole(1);
+    t.time_to_goal = r.real(2);
+    const int to = r.whole(3);
+    if (to != 0 && to != 1) throw InputError(r.at(3) + ": value '" + io::shown(v[3]) + "' is not 0 or 1");
+    t.timed_out = to == 1;
+    t.wall_hits = r.whole(4);
+    t.random_walk_fraction = r.real(5);
+    t.mean_action_magnitude = r.real(6);
+    t.replays = r.whole(7);
+    t.robot_time = r.real(8);
+    t.pinned_s = r.real(9);
+    if (t.experiment != experiment)
+      throw InputError(r.at(0) + ": experiment " + std::to_string(t.experiment) + " in the part of experiment " +
+                       std::to_string(experiment));
+    if (t.trial != int(out.size()) + 1)
+      throw InputError(r.at(1) + ": trial " + std::to_string(t.trial) + " where trial " + std::to_string(out.size() + 1) +
+                       " was expected (a duplicated or missing row)");
+    if (int(out.size()) >= trials)
+      throw InputError(r.at(1) + ": more than the " + std::to_string(trials) + " trials of the configuration");
+    out.push_back(t);
   }
-  return int(out.size()) == trials;
+  if (int(out.size()) != trials)
+    throw InputError(path + ": " + std::to_string(out.size()) + " trials, expected " + std::to_string(trials) +
+                     " (a truncated or foreign part)");
+}
+
+Provenance run_provenance(const RunSpec& spec) {
+  return make_provenance(spec.params, spec.seed, spec.trials, spec.condition, spec.condition);
+}
+
+void remove_stale(const std::string& dir, const std::vector<bool>& done) {
+  std::error_code ec;
+  for (const char* sub : {"parts", "trajectories", "weights"}) {
+    const fs::path d = fs::path(dir) / sub;
+    if (!fs::is_directory(d, ec)) continue;
+    for (const auto& e : fs::directory_iterator(d, ec)) {
+      const std::string name = e.path().filename().string();
+      if (e.path().extension() == ".tmp") {
+        fs::remove(e.path(), ec);
+        continue;
+      }
+      if (std::string(sub) == "parts" || name.rfind("exp_", 0) != 0 || name.size() < 9) continue;
+      const int k = std::atoi(name.substr(4, 5).c_str());
+      if (k >= 0 && std::size_t(k) < done.size() && !done[std::size_t(k)]) fs::remove(e.path(), ec);
+    }
+  }
 }
 
 std::string part_path(const std::string& dir, int k) { return dir + "/parts/" + part_name(k) + ".csv"; }
@@ -81,11 +182,29 @@ namespace {
 
 void write_atomic(const std::string& path, const std::string& text) { io::write_text(path, text); }
 
+// A testing hook: REVREPLAY_TEST_SIGNAL_AT=<event>:<trial>[:<experiment>] raises SIGINT when
+// that experiment (default 0) reaches that event of that trial, so that tests deliver a real
+// signal at a chosen phase: trial_start, wall (the manoeuvre), goal (the reward period), any
+// engine event, or explore (half a second into the trial's exploration; needs
+// --record-trajectory, since it is seen through the recorded poses).
+void signal_hook(const sim::ExperimentSpec& e, int trial, const std::string& name) {
+  static const char* at = std::getenv("REVREPLAY_TEST_SIGNAL_AT");
+  if (at == nullptr) return;
+  const std::string spec(at);
+  const auto c1 = spec.find(':');
+  if (c1 == std::string::npos || spec.substr(0, c1) != name) return;
+  const auto c2 = spec.find(':', c1 + 1);
+  const int want_trial = std::atoi(spec.substr(c1 + 1, c2 == std::string::npos ? std::string::npos : c2 - c1 - 1).c_str());
+  const int want_exp = c2 == std::string::npos ? 0 : std::atoi(spec.substr(c2 + 1).c_str());
+  if (trial == want_trial && e.index == want_exp) std::raise(SIGINT);
+}
+
 // Records one experiment's trajectories and weights into memory; written when it finishes.
 class Recorder final : public sim::ExperimentObserver {
  public:
   Recorder(const RunSpec& s, std::atomic<long>& trials_done) : spec_(s), trials_done_(trials_done) {}
-  void trial_start(const sim::ExperimentSpec&, int trial, const double* W) override {
+  void trial_start(const sim::ExperimentSpec& e, int trial, const double* W) override {
+    signal_hook(e, trial, "trial_start");
     if (spec_.record_weights && trial == 1) weights_.emplace_back(0, std::vector<double>(W, W + model::kSyn));
   }
   void trial_done(const sim::ExperimentSpec&, const sim::TrialRecord& r, const double* W) override {
@@ -93,7 +212,9 @@ class Recorder final : public sim::ExperimentObserver {
     if (spec_.record_weights) weights_.emplace_back(r.trial, std::vector<double>(W, W + model::kSyn));
   }
   bool wants_poses() const override { return spec_.record_trajectory; }
-  void pose(const sim::ExperimentSpec&, int trial, double t, const body::Pose& q, int reward) override {
+  void pose(const sim::ExperimentSpec& e, int trial, double t, const body::Pose& q, int reward) override {
+    if (reward == 0 && trial == explore_trial_ && ++explore_poses_ == 50) signal_hook(e, trial, "explore");
+    if (trial != explore_trial_) explore_trial_ = trial, explore_poses_ = 0;
     traj_ += std::to_string(trial);
     traj_ += ',';
     io::append_number(traj_, t);
@@ -107,7 +228,8 @@ class Recorder final : public sim::ExperimentObserver {
     traj_ += std::to_string(reward);
     traj_ += '\n';
   }
-  void event(const sim::ExperimentSpec&, int trial, double t, const std::string& name) override {
+  void event(const sim::ExperimentSpec& e, int trial, double t, const std::string& name) override {
+    signal_hook(e, trial, name);
     if (!spec_.record_trajectory) return;
     events_ += std::to_string(trial);
     events_ += ',';
@@ -132,6 +254,7 @@ class Recorder final : public sim::ExperimentObserver {
   const RunSpec& spec_;
   std::atomic<long>& trials_done_;
   std::string traj_ = "", events_;
+  int explore_trial_ = 0, explore_poses_ = 0;
   std::vector<std::pair<int, std::vector<double>>> weights_;
 };
 
@@ -187,7 +310,7 @@ ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::a
       try {
         sim::ExperimentResult r = sim::run_experiment(*it.params, it.spec, &rec, &stop);
         if (r.interrupted) break;
-        std::string text = trials_header() + "\n";
+        std::string text = part_provenance_line(it.digest) + "\n" + trials_header() + "\n";
         for (const auto& t : r.trials) text += trial_line(t) + "\n";
         rec.write(it.dir, it.spec.index);
         write_atomic(part_path(it.dir, it.spec.index), text);
@@ -245,8 +368,11 @@ RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop) {
   out.trials.assign(std::size_t(n), {});
   out.done.assign(std::size_t(n), false);
   std::vector<Item> items;
+  const Provenance prov = run_provenance(spec);
+  const std::string digest = prov.digest;
+  if (spec.resume) check_provenance(spec.out, {{"run", prov}}, "--resume");
   for (int k = 0; k < n; ++k) {
-    if (spec.resume && read_part(part_path(spec.out, k), spec.trials, out.trials[std::size_t(k)])) {
+    if (spec.resume && read_part(part_path(spec.out, k), k, spec.trials, digest, out.trials[std::size_t(k)])) {
       out.done[std::size_t(k)] = true;
       ++out.completed;
       ++out.resumed;
@@ -262,9 +388,13 @@ RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop) {
     it.spec.trials = spec.trials;
     it.record_trajectory = spec.record_trajectory;
     it.record_weights = spec.record_weights;
+    it.digest = digest;
     items.push_back(it);
   }
+  // Everything on disk belongs to this configuration: from here on the directory is written.
+  write_provenance(spec.out, {{"run", prov}});
   fs::create_directories(spec.out + "/parts");
+  remove_stale(spec.out, out.done);
   const ItemsOutcome io = run_items(items, spec.threads, stop, spec.quiet, spec.label);
   for (std::size_t i = 0; i < items.size(); ++i) {
     const int k = items[i].spec.index;
@@ -275,7 +405,7 @@ RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop) {
     }
   }
   for (const Failure& f : io.failures) out.failures.push_back({items[std::size_t(f.experiment)].spec.index, f.message});
-  out.interrupted = stop.load() && out.completed + int(out.failures.size()) < n;
+  out.interrupted = stop.load();  // a stop request at any moment is reported (exit 128 + signal)
   out.simulated_seconds = io.simulated_seconds;
   out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;

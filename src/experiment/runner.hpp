@@ -3,9 +3,12 @@
 //
 // Every finished experiment is written at once, atomically (write, then rename), to
 // DIR/parts/exp_<k>.csv (and its recordings); trials.csv is assembled from the parts in
-// experiment order. An interrupt (SIGINT/SIGTERM) stops the experiments in flight and discards
-// them; everything finished stays, complete. With resume, parts already on disk are kept and
-// their experiments skipped. A numerical failure stops only its experiment and is recorded.
+// experiment order. An interrupt (SIGINT/SIGTERM) at any moment stops the experiments in flight
+// and discards them (the run reports interrupted); everything finished stays, complete. Every part
+// starts with the digest of its configuration (experiment/provenance.hpp), and the directory
+// holds provenance.json; with resume, parts already on disk are kept and their experiments
+// skipped - after checking that they, and the directory, were made by this configuration. A
+// numerical failure stops only its experiment and is recorded.
 #pragma once
 
 #include <atomic>
@@ -14,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "experiment/provenance.hpp"
 #include "model/params.hpp"
 #include "sim/closed_loop.hpp"
 
@@ -56,6 +60,7 @@ struct Item {
   std::string dir;
   sim::ExperimentSpec spec;
   bool record_trajectory = false, record_weights = false;
+  std::string digest;  // config SHA-256 written at the top of the part
 };
 
 struct ItemsOutcome {
@@ -70,8 +75,19 @@ struct ItemsOutcome {
 ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::atomic<bool>& stop, bool quiet,
                        const std::string& label);
 std::string part_path(const std::string& dir, int experiment);
-// Reads a finished part (resume); false if absent, malformed or not `trials` rows.
-bool read_part(const std::string& path, int trials, std::vector<sim::TrialRecord>& out);
+// Reads a finished part: false if absent; InputError (naming file, line, column) if it is not a
+// complete, well-formed part of experiment `experiment` made by the configuration `digest`.
+bool read_part(const std::string& path, int experiment, int trials, const std::string& digest,
+               std::vector<sim::TrialRecord>& out);
+// The same checks on a part's text (`path` for messages).
+void parse_part(const std::string& text, const std::string& path, int experiment, int trials, const std::string& digest,
+                std::vector<sim::TrialRecord>& out);
+std::string part_provenance_line(const std::string& digest);
+// The provenance of a run's experiments.
+Provenance run_provenance(const RunSpec& spec);
+// Removes what an interrupted run can leave: *.tmp files, and the recordings of experiments
+// that have no part (they are rewritten when the experiment runs).
+void remove_stale(const std::string& dir, const std::vector<bool>& done);
 
 // The header of trials.csv.
 std::string trials_header();

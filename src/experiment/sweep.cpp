@@ -11,6 +11,7 @@
 #include "experiment/runner.hpp"
 #include "io/config.hpp"
 #include "io/csv.hpp"
+#include "io/integrity.hpp"
 #include "io/manifest.hpp"
 #include "model/errors.hpp"
 
@@ -42,7 +43,7 @@ int to_int(const io::IniEntry& e, const std::string& where, int lo, int hi) {
     if (pos != e.value.size() || v < lo || v > hi) throw std::invalid_argument("");
     return int(v);
   } catch (const std::exception&) {
-    throw InputError(where + ":" + std::to_string(e.line) + ": key '" + e.key + "' value '" + e.value +
+    throw InputError(where + ":" + std::to_string(e.line) + ": key '" + e.key + "' value '" + io::shown(e.value) +
                      "' must be a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
   }
 }
@@ -78,10 +79,10 @@ SweepConfig parse_sweep(const std::string& text, const std::string& path, const 
       else if (k == "seed") cfg.seed = std::uint64_t(to_int(e, path, 0, 2147483647));
       else if (k == "paired") {
         if (e.value != "true" && e.value != "false")
-          throw InputError(at + ": key 'sweep.paired' value '" + e.value + "' is not one of true|false");
+          throw InputError(at + ": key 'sweep.paired' value '" + io::shown(e.value) + "' is not one of true|false");
         cfg.paired = e.value == "true";
       } else {
-        throw InputError(at + ": unknown key '" + e.key + "' (sweep: name, presets, experiments, trials, seed, paired)");
+        throw InputError(at + ": unknown key '" + io::shown(e.key) + "' (sweep: name, presets, experiments, trials, seed, paired)");
       }
     } else if (e.key.rfind("set.", 0) == 0) {
       sets.push_back({e.key.substr(4), e.value, e.line});
@@ -90,15 +91,39 @@ SweepConfig parse_sweep(const std::string& text, const std::string& path, const 
     } else if (e.key.rfind("condition.", 0) == 0) {
       const std::string rest = e.key.substr(10);
       const auto dot = rest.find('.');
-      if (dot == std::string::npos) throw InputError(at + ": malformed key '" + e.key + "'");
+      if (dot == std::string::npos) throw InputError(at + ": malformed key '" + io::shown(e.key) + "'");
       const std::string name = rest.substr(0, dot);
       if (!explicit_conditions.count(name)) condition_order.push_back(name);
       explicit_conditions[name].push_back({rest.substr(dot + 1), e.value, e.line});
     } else {
-      throw InputError(at + ": unknown key '" + e.key + "' (sections: [sweep], [set], [grid], [condition.NAME])");
+      throw InputError(at + ": unknown key '" + io::shown(e.key) + "' (sections: [sweep], [set], [grid], [condition.NAME])");
     }
   }
   if (presets.empty()) throw InputError(path + ": sweep.presets is empty");
+  // A key set in two places would be silently overridden by one of them: refuse.
+  for (const io::IniEntry& g : grid) {
+    for (const io::IniEntry& e : sets)
+      if (e.key == g.key)
+        throw InputError(path + ":" + std::to_string(e.line) + ": key '" + e.key + "' is set in [set] and in [grid] (line " +
+                         std::to_string(g.line) + ")");
+    for (const auto& [name, es] : explicit_conditions)
+      for (const auto& e : es)
+        if (e.key == g.key)
+          throw InputError(path + ":" + std::to_string(e.line) + ": key '" + e.key + "' is set in [condition." + name +
+                           "] and in [grid] (line " + std::to_string(g.line) + ")");
+  }
+  for (const auto& o : overrides) {
+    const std::string key = io::trim_copy(o.substr(0, o.find('=')));
+    for (const io::IniEntry& g : grid)
+      if (g.key == key)
+        throw InputError("--set '" + io::shown(o) + "': " + path + ":" + std::to_string(g.line) + " sweeps '" + key +
+                         "' in [grid]; a --set would be overridden by the grid");
+    for (const auto& [name, es] : explicit_conditions)
+      for (const auto& e : es)
+        if (e.key == key)
+          throw InputError("--set '" + io::shown(o) + "': " + path + ":" + std::to_string(e.line) + " sets '" + key +
+                           "' in [condition." + name + "]; a --set would be overridden by the condition");
+  }
   {
     double n = double(presets.size());
     for (const io::IniEntry& g : grid) n *= double(std::max<std::size_t>(1, split_list(g.value).size()));
@@ -163,6 +188,20 @@ SweepConfig parse_sweep(const std::string& text, const std::string& path, const 
       cfg.conditions.push_back(cond);
     }
   }
+  // Structural completeness last, so that a bad line is named first.
+  {
+    bool has_sweep = false, has_experiments = false, has_trials = false;
+    for (const io::IniEntry& e : entries) {
+      has_sweep = has_sweep || e.key.rfind("sweep.", 0) == 0;
+      has_experiments = has_experiments || e.key == "sweep.experiments";
+      has_trials = has_trials || e.key == "sweep.trials";
+    }
+    if (!has_sweep)
+      throw InputError(path + ": no [sweep] section (an empty or foreign file?); a sweep file names at least "
+                       "[sweep] experiments = N and trials = T");
+    if (!has_experiments || !has_trials)
+      throw InputError(path + ": [sweep] must give both experiments and trials (nothing is assumed)");
+  }
   return cfg;
 }
 
@@ -187,6 +226,9 @@ SweepOutcome run_sweep(const SweepConfig& cfg, const std::string& out, int threa
   const auto t0 = std::chrono::steady_clock::now();
   SweepOutcome o;
   std::vector<Item> items;
+  const std::map<std::string, Provenance> provs = sweep_provenance(cfg);
+  if (resume) check_provenance(out, provs, "--resume");
+  std::map<std::string, std::vector<bool>> done_by_dir;
   for (std::size_t c = 0; c < cfg.conditions.size(); ++c) {
     const Condition& cond = cfg.conditions[c];
     for (int k = 0; k < cfg.experiments; ++k) {
@@ -195,9 +237,12 @@ SweepOutcome run_sweep(const SweepConfig& cfg, const std::string& out, int threa
       ++o.items;
       const std::string dir = out + "/" + cond.name;
       std::vector<sim::TrialRecord> tmp;
-      if (resume && read_part(part_path(dir, k), cfg.trials, tmp)) {
+      std::vector<bool>& done = done_by_dir[dir];
+      done.resize(std::size_t(cfg.experiments), false);
+      if (resume && read_part(part_path(dir, k), k, cfg.trials, provs.at(cond.name).digest, tmp)) {
         ++o.done;
         ++o.resumed;
+        done[std::size_t(k)] = true;
         continue;
       }
       Item it;
@@ -208,9 +253,13 @@ SweepOutcome run_sweep(const SweepConfig& cfg, const std::string& out, int threa
       it.spec.condition = std::uint64_t(c) + 1;
       it.spec.shared_condition = cfg.paired ? 0 : std::uint64_t(c) + 1;
       it.spec.trials = cfg.trials;
+      it.digest = provs.at(cond.name).digest;
       items.push_back(it);
     }
   }
+  // Everything on disk belongs to this sweep: from here on the directory is written.
+  write_provenance(out, provs);
+  for (const auto& [dir, done] : done_by_dir) remove_stale(dir, done);
   const ItemsOutcome io = run_items(items, threads, stop, quiet, "sweep: ");
   for (std::size_t i = 0; i < items.size(); ++i) o.done += io.done[i] ? 1 : 0;
   o.failed = int(io.failures.size());
@@ -222,14 +271,23 @@ SweepOutcome run_sweep(const SweepConfig& cfg, const std::string& out, int threa
     }
     io::write_text(out + "/failures" + (shard.n > 1 ? "_shard" + std::to_string(shard.k) : std::string()) + ".csv", f);
   }
-  o.interrupted = stop.load() && o.done + o.failed < o.items;
+  o.interrupted = stop.load();  // a stop request at any moment is reported
   o.simulated_seconds = io.simulated_seconds;
   o.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return o;
 }
 
+std::map<std::string, Provenance> sweep_provenance(const SweepConfig& cfg) {
+  std::map<std::string, Provenance> out;
+  for (std::size_t c = 0; c < cfg.conditions.size(); ++c)
+    out[cfg.conditions[c].name] = make_provenance(cfg.conditions[c].params, cfg.seed, cfg.trials, std::uint64_t(c) + 1,
+                                                  cfg.paired ? 0 : std::uint64_t(c) + 1);
+  return out;
+}
+
 int assemble(const SweepConfig& cfg, const std::string& out) {
   int complete = 0;
+  const std::map<std::string, Provenance> provs = sweep_provenance(cfg);
   std::string all = "condition,preset";
   std::vector<std::string> keys;
   for (const Condition& c : cfg.conditions)
@@ -261,7 +319,7 @@ int assemble(const SweepConfig& cfg, const std::string& out) {
     int stuck = 0;
     for (int k = 0; k < cfg.experiments; ++k) {
       std::vector<sim::TrialRecord> rec;
-      if (!read_part(part_path(dir, k), cfg.trials, rec)) continue;
+      if (!read_part(part_path(dir, k), k, cfg.trials, provs.at(c.name).digest, rec)) continue;
       ++complete;
       std::vector<double> t;
       int late_timeouts = 0;
@@ -309,28 +367,49 @@ int assemble(const SweepConfig& cfg, const std::string& out) {
 }
 
 int merge_shards(const SweepConfig& cfg, const std::string& out, const std::vector<std::string>& shards) {
+  const std::map<std::string, Provenance> provs = sweep_provenance(cfg);
+  // Every shard is checked, every part read, before anything is copied.
+  std::vector<std::pair<fs::path, fs::path>> copies;  // (source, destination)
+  std::map<fs::path, fs::path> by_dest;
   for (const std::string& s : shards) {
-    if (!fs::is_directory(s)) throw InputError("merge: shard directory '" + s + "' does not exist");
+    std::error_code ec;
+    if (!fs::is_directory(s, ec)) throw InputError("merge: shard directory '" + io::shown(s, 200) + "' does not exist");
+    if (io::directory_in_use(s))
+      throw InputError("merge: shard '" + io::shown(s, 200) + "' is in use by a running revreplay (wait for it to finish)");
+    if (read_provenance(s).empty())
+      throw InputError("merge: shard '" + io::shown(s, 200) + "' has no provenance.json (not a shard of a revreplay sweep, or "
+                       "written by an older revreplay)");
+    check_provenance(s, provs, "merge");
     for (const Condition& c : cfg.conditions) {
       const fs::path src = fs::path(s) / c.name;
-      if (!fs::is_directory(src)) continue;
+      if (!fs::is_directory(src, ec)) continue;
+      for (int k = 0; k < cfg.experiments; ++k) {
+        std::vector<sim::TrialRecord> rec;
+        read_part(part_path(src.string(), k), k, cfg.trials, provs.at(c.name).digest, rec);
+      }
       for (const auto& entry : fs::recursive_directory_iterator(src)) {
         if (!entry.is_regular_file() || entry.path().extension() == ".tmp") continue;
         const fs::path rel = fs::relative(entry.path(), src);
         if (rel == "trials.csv") continue;
         const fs::path dst = fs::path(out) / c.name / rel;
-        fs::create_directories(dst.parent_path());
-        if (fs::exists(dst)) {
-          if (io::file_checksum(dst.string()) != io::file_checksum(entry.path().string()))
-            throw InputError("merge: '" + entry.path().string() + "' differs from '" + dst.string() +
-                             "' (shards of different sweeps?)");
+        const auto seen = by_dest.find(dst);
+        if (seen != by_dest.end()) {
+          if (io::file_sha256(seen->second.string()) != io::file_sha256(entry.path().string()))
+            throw InputError("merge: '" + entry.path().string() + "' differs from '" + seen->second.string() +
+                             "' (the same item in two shards, with different results)");
           continue;
         }
-        const std::string tmp = dst.string() + ".tmp";
-        fs::copy_file(entry.path(), tmp, fs::copy_options::overwrite_existing);
-        fs::rename(tmp, dst);
+        by_dest[dst] = entry.path();
+        copies.emplace_back(entry.path(), dst);
       }
     }
+  }
+  write_provenance(out, provs);
+  for (const auto& [src, dst] : copies) {
+    fs::create_directories(dst.parent_path());
+    const std::string tmp = dst.string() + ".tmp";
+    fs::copy_file(src, tmp, fs::copy_options::overwrite_existing);
+    fs::rename(tmp, dst);
   }
   return assemble(cfg, out);
 }

@@ -24,10 +24,12 @@
 #pragma once
 
 #include <atomic>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "experiment/provenance.hpp"
 #include "model/params.hpp"
 
 namespace revreplay::experiment {
@@ -68,12 +70,16 @@ struct SweepOutcome {
 SweepOutcome run_sweep(const SweepConfig& cfg, const std::string& out, int threads, const Shard& shard, bool resume,
                        bool quiet, const std::atomic<bool>& stop);
 
+// The provenance of every condition's experiments (experiment/provenance.hpp).
+std::map<std::string, Provenance> sweep_provenance(const SweepConfig& cfg);
+
 // Assembles DIR/<condition>/trials.csv, DIR/trials_all.csv and DIR/summary.csv from the parts
 // present; returns the number of (condition, experiment) items complete.
 int assemble(const SweepConfig& cfg, const std::string& out);
 
-// Copies every part of the shard directories into out (identical parts may repeat; different
-// ones are an error), then assembles.
+// Checks every shard (a sweep directory of this configuration, not in use) and reads every part
+// in it before anything is written; then copies them into out (identical parts may repeat;
+// different ones are an error) and assembles. InputError on any mismatch or corrupt part.
 int merge_shards(const SweepConfig& cfg, const std::string& out, const std::vector<std::string>& shards);
 
 }  // namespace revreplay::experiment

@@ -1,10 +1,12 @@
 #include "io/config.hpp"
 
 #include <boost/program_options.hpp>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
 
+#include "io/integrity.hpp"
 #include "io/presets_embedded.hpp"
 #include "model/errors.hpp"
 
@@ -40,13 +42,16 @@ std::vector<Line> scan(const std::string& text, const std::string& where) {
     if (s.empty()) continue;
     if (s.front() == '[') {
       if (s.back() != ']' || s.size() < 3)
-        throw InputError(where + ":" + std::to_string(n) + ": malformed section header '" + trim(raw) + "'");
+        throw InputError(where + ":" + std::to_string(n) + ": malformed section header '" + shown(trim(raw)) + "'");
       section = trim(s.substr(1, s.size() - 2)) + ".";
       continue;
     }
+    if (n == 1 && raw.rfind("\xEF\xBB\xBF", 0) == 0)
+      throw InputError(where + ":1: the file starts with a byte-order mark ('" + shown(trim(raw)) +
+                       "'); save it as UTF-8 without a BOM");
     const auto eq = s.find('=');
     if (eq == std::string::npos)
-      throw InputError(where + ":" + std::to_string(n) + ": expected 'key = value', got '" + trim(raw) + "'");
+      throw InputError(where + ":" + std::to_string(n) + ": expected 'key = value', got '" + shown(trim(raw)) + "'");
     const std::string key = trim(s.substr(0, eq));
     if (key.empty()) throw InputError(where + ":" + std::to_string(n) + ": missing key before '='");
     out.push_back({section + key, n});
@@ -74,7 +79,7 @@ std::vector<IniEntry> parse_ini(const std::string& text, const std::string& wher
   std::map<std::string, int> seen;
   for (const Line& l : lines) {
     if (const auto it = seen.find(l.key); it != seen.end())
-      throw InputError(where + ":" + std::to_string(l.line) + ": key '" + l.key + "' repeats line " +
+      throw InputError(where + ":" + std::to_string(l.line) + ": key '" + shown(l.key) + "' repeats line " +
                        std::to_string(it->second));
     seen[l.key] = l.line;
   }
@@ -100,7 +105,10 @@ std::vector<IniEntry> parse_ini(const std::string& text, const std::string& wher
   return out;
 }
 
+std::string trim_copy(const std::string& s) { return trim(s); }
+
 std::string read_file(const std::string& path, const std::string& what) {
+  check_input_file(path, what);
   std::ifstream f(path, std::ios::binary);
   if (!f) throw InputError(what + " '" + path + "' cannot be opened");
   std::ostringstream ss;
@@ -112,7 +120,7 @@ void apply_ini(model::Params& p, const std::string& text, const std::string& whe
   for (const IniEntry& e : parse_ini(text, where)) {
     const std::string at = where + ":" + std::to_string(e.line);
     const model::ParamSpec* spec = model::find_param(e.key);
-    if (!spec) throw InputError(at + ": unknown key '" + e.key + "'");
+    if (!spec) throw InputError(at + ": unknown key '" + shown(e.key) + "'");
     spec->set(p, model::parse_value(*spec, e.value, at));
   }
 }
@@ -120,10 +128,10 @@ void apply_ini(model::Params& p, const std::string& text, const std::string& whe
 void apply_override(model::Params& p, const std::string& assignment, const std::string& where) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos)
-    throw InputError(where + ": expected key=value, got '" + assignment + "'");
+    throw InputError(where + ": expected key=value, got '" + shown(assignment) + "'");
   const std::string key = trim(assignment.substr(0, eq));
   const model::ParamSpec* spec = model::find_param(key);
-  if (!spec) throw InputError(where + ": unknown key '" + key + "' (see `revreplay params`)");
+  if (!spec) throw InputError(where + ": unknown key '" + shown(key) + "' (see `revreplay params`)");
   spec->set(p, model::parse_value(*spec, assignment.substr(eq + 1), where));
 }
 
@@ -134,15 +142,13 @@ ResolvedConfig resolve(const std::string& preset, const std::vector<std::string>
   std::string text = embedded_preset(preset);
   std::string where = "models/" + preset + ".ini";
   if (text.empty()) {
-    std::ifstream f(preset);
-    if (!f) {
+    std::error_code ec;
+    if (!std::filesystem::exists(preset, ec)) {
       std::string names;
       for (const auto& n : preset_names()) names += (names.empty() ? "" : "|") + n;
-      throw InputError("--preset '" + preset + "' is neither a built-in preset (" + names + ") nor a readable file");
+      throw InputError("--preset '" + shown(preset, 200) + "' is neither a built-in preset (" + names + ") nor a readable file");
     }
-    std::ostringstream ss;
-    ss << f.rdbuf();
-    text = ss.str();
+    text = read_file(preset, "--preset");
     where = preset;
   }
   apply_ini(rc.params, text, where);

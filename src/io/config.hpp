@@ -26,7 +26,9 @@ struct IniEntry {
 // Parses an .ini text with Boost.Program_options (syntax errors name the line); keys are not
 // checked against the parameter table.
 std::vector<IniEntry> parse_ini(const std::string& text, const std::string& where);
+// The whole file; InputError if it is not a readable regular file (a directory, a device...).
 std::string read_file(const std::string& path, const std::string& what);
+std::string trim_copy(const std::string& s);
 
 // The text of a named preset ("reference", "paper"), or empty if unknown.
 std::string embedded_preset(const std::string& name);

@@ -9,6 +9,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "io/integrity.hpp"
 #include "model/errors.hpp"
 #include "model/params.hpp"
 
@@ -45,12 +46,13 @@ double number(const std::string& field, const std::string& where, const std::str
   const char* e = s.data() + s.size();
   const auto [ptr, ec] = std::from_chars(b, e, v);
   if (s.empty() || ec != std::errc() || ptr != e)
-    throw InputError(where + ": column '" + column + "' value '" + s + "' is not a number");
-  if (!std::isfinite(v)) throw InputError(where + ": column '" + column + "' value '" + s + "' is not finite");
+    throw InputError(where + ": column '" + column + "' value '" + shown(s) + "' is not a number");
+  if (!std::isfinite(v)) throw InputError(where + ": column '" + column + "' value '" + shown(s) + "' is not finite");
   return v;
 }
 
 std::ifstream open(const std::string& path, const char* what) {
+  check_input_file(path, std::string(what) + " file");
   std::ifstream f(path);
   if (!f) throw InputError(std::string(what) + " file '" + path + "' cannot be opened");
   return f;
@@ -101,7 +103,7 @@ std::vector<sim::TrajectoryRow> parse_trajectory(const std::string& text, const 
         known = true;
       }
     if (!known)
-      throw InputError(path + ":" + std::to_string(n) + ": unknown column '" + h + "' (expected t,x,y,theta,reward and optionally trial)");
+      throw InputError(path + ":" + std::to_string(n) + ": unknown column '" + shown(h) + "' (expected t,x,y,theta,reward and optionally trial)");
   }
   for (std::size_t k = 0; k < wanted.size(); ++k)
     if (col[k] < 0) throw InputError(path + ":" + std::to_string(n) + ": missing column '" + wanted[k] + "'");
@@ -121,14 +123,14 @@ std::vector<sim::TrajectoryRow> parse_trajectory(const std::string& text, const 
     r.theta = number(v[col[3]], where, "theta");
     const double rw = number(v[col[4]], where, "reward");
     if (rw != -1.0 && rw != 0.0 && rw != 1.0)
-      throw InputError(where + ": column 'reward' value '" + trim(v[col[4]]) + "' is not one of -1, 0, 1");
+      throw InputError(where + ": column 'reward' value '" + shown(trim(v[col[4]])) + "' is not one of -1, 0, 1");
     r.reward = int(rw);
     const double two_pi = 2 * std::numbers::pi;
     r.theta = std::fmod(r.theta, two_pi);
     if (r.theta < 0) r.theta += two_pi;
     if (r.theta >= two_pi) r.theta -= two_pi;
     if (!rows.empty() && !(r.t > rows.back().t))
-      throw InputError(where + ": t = " + trim(v[col[0]]) + " is not greater than the previous row's t");
+      throw InputError(where + ": t = " + shown(trim(v[col[0]])) + " is not greater than the previous row's t");
     rows.push_back(r);
   }
   if (rows.size() < 2) throw InputError(path + ": needs at least 2 data rows, found " + std::to_string(rows.size()));
@@ -153,7 +155,7 @@ std::vector<double> parse_weights(const std::string& text, const std::string& pa
                        " (expected 72 rows x 100 columns, no header)");
     for (int j = 0; j < kPlace; ++j) {
       const double w = number(v[j], where, std::to_string(j + 1));
-      if (w < 0) throw InputError(where + ": column " + std::to_string(j + 1) + " value '" + trim(v[j]) + "' is negative");
+      if (w < 0) throw InputError(where + ": column " + std::to_string(j + 1) + " value '" + shown(trim(v[j])) + "' is negative");
       W[std::size_t(j) * kAction + row] = w;
     }
     ++row;

@@ -33,8 +33,6 @@ class Json {
 // {"key": value, ...} of every parameter (numbers as numbers, choices as strings).
 std::string params_json(const model::Params& p);
 std::string stats_json(const integrate::Stats& s);
-// FNV-1a 64 of a file's bytes, as 16 hex digits ("" if unreadable).
-std::string file_checksum(const std::string& path);
 std::string now_utc();
 std::string build_info_json();
 

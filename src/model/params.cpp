@@ -220,7 +220,7 @@ double parse_value(const ParamSpec& spec, const std::string& raw, const std::str
   std::size_t b = 0;
   while (b < text.size() && std::isspace(static_cast<unsigned char>(text[b]))) ++b;
   text = text.substr(b);
-  const std::string prefix = (where.empty() ? "" : where + ": ") + "key '" + spec.key + "' value '" + text + "'";
+  const std::string prefix = (where.empty() ? "" : where + ": ") + "key '" + spec.key + "' value '" + shown(text) + "'";
   if (spec.kind == Kind::boolean || spec.kind == Kind::choice) {
     for (std::size_t i = 0; i < spec.choices.size(); ++i)
       if (spec.choices[i] == text) return double(i);

@@ -175,7 +175,11 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
           if (ev.injection_start) ++rec.replays;
           robot_clock += rdt;
           if (poses) obs->pose(spec, trial, robot_clock, q, 1);
-        } while (st.in_reward());
+        } while (st.in_reward() && !(stop && stop->load(std::memory_order_relaxed)));
+        if (stop && stop->load(std::memory_order_relaxed)) {  // mid-reward: the trial is not finished
+          res.interrupted = true;
+          return res;
+        }
         break;
       }
       if (it >= timeout_iters) {  // timeout test
@@ -206,6 +210,10 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
           robot_clock += h;
           moved(before, h, v);
           if (poses) obs->pose(spec, trial, robot_clock, body->pose(), -1);
+        }
+        if (stop && stop->load(std::memory_order_relaxed)) {
+          res.interrupted = true;
+          return res;
         }
         st.unfreeze();
         target = body->pose().theta;  // MODEL_NOTES §8.4
@@ -453,6 +461,7 @@ class ContinuousLoop {
       if (ev.kind != Event::none) roll_back(ev.t);
       if (ev.kind == Event::goal) {
         goal(trial, rec);
+        if (stopped()) return false;  // mid-reward: the trial is not finished
         break;
       }
       if (ev.kind == Event::wall) {
@@ -464,6 +473,7 @@ class ContinuousLoop {
           break;
         }
         wall(trial, rec);
+        if (stopped()) return false;
         continue;
       }
       if (explore >= p_.timeout - 1e-9) {
@@ -518,6 +528,7 @@ class ContinuousLoop {
     const double t0 = t_, t1 = t_ + man_.turn_until;
     look_ahead(t1, &man_, t0);
     advance_engine(t1);
+    if (stopped()) return;
     if (eng_.phase() == Phase::hold) eng_.end_hold();
     record_poses(trial, t0, t1, -1);
     feed_pins(trial, t0, t1, [&](double t) { return t - t0 < man_.backup_time - 1e-9 ? man_.backup_speed : 0.0; });

@@ -68,6 +68,10 @@ TraceResult run_published(const model::Network& net, const std::vector<Trajector
   double clock = now();
   bool clock_reward = false;
   for (std::size_t n = 0; n < rows.size(); ++n) {
+    if (spec.stop && (n & 1023) == 0 && spec.stop->load(std::memory_order_relaxed)) {
+      res.interrupted = true;
+      return res;
+    }
     const TrajectoryRow& r = rows[n];
     const bool reward_row = r.reward != 0 || st.in_reward();
     if (reward_row != clock_reward) {
@@ -173,6 +177,10 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
   long k = 0;
   double t = t0;
   while (true) {
+    if (spec.stop && spec.stop->load(std::memory_order_relaxed)) {
+      res.interrupted = true;
+      return res;
+    }
     const double t_sample = t0 + double(k) * spec.sample_dt;
     const double t_change = std::min(next_change < changes.size() ? rows[changes[next_change]].t : kInf,
                                      next_jump < tp.jumps.size() ? rows[tp.jumps[next_jump]].t : kInf);

@@ -13,6 +13,7 @@
 //   the later row's time, where the integrator stops and restarts once.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -46,6 +47,7 @@ struct TraceSpec {
   double sample_dt = 0.01;
   std::vector<double> snapshot_times;
   std::uint64_t seed = 1;  // decisions (learn.exploration_y = sample)
+  const std::atomic<bool>* stop = nullptr;  // polled: when set, run_trace returns interrupted
 };
 
 struct TraceResult {
@@ -58,6 +60,7 @@ struct TraceResult {
   double explore_wall = 0;     // wall-clock seconds spent on each
   double reward_wall = 0;
   long pose_jumps = 0;         // continuous engines: pose jumps (restarts) in the trajectory
+  bool interrupted = false;    // spec.stop was set: the trace is incomplete
 };
 
 // The pose of a trajectory as the continuous engines see it, cut at its pose jumps.

@@ -5,10 +5,14 @@
 //   fuzz_trajectory  trajectory CSV
 //   fuzz_weights     weights CSV
 //   fuzz_sweep       sweep file
+//   fuzz_part        a run's part file (read back by --resume and merge)
+//   fuzz_manifest    manifest.json as rerun reads it
 #include <cstddef>
 #include <cstdint>
 #include <string>
 
+#include "cli/common.hpp"
+#include "experiment/runner.hpp"
 #include "experiment/sweep.hpp"
 #include "io/config.hpp"
 #include "io/csv.hpp"
@@ -43,6 +47,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   guarded([&] { revreplay::io::parse_weights(text, "fuzz.csv"); });
 #elif defined(FUZZ_SWEEP)
   guarded([&] { revreplay::experiment::parse_sweep(text, "fuzz.ini"); });
+#elif defined(FUZZ_PART)
+  guarded([&] {
+    std::vector<revreplay::sim::TrialRecord> out;
+    const std::string digest(64, 'a');
+    revreplay::experiment::parse_part(text, "fuzz.csv", 1, 3, digest, out);
+  });
+#elif defined(FUZZ_MANIFEST)
+  guarded([&] { revreplay::cli::parse_rerun_manifest(text, "fuzz.json"); });
 #endif
   return 0;
 }

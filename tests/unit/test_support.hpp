@@ -1,9 +1,17 @@
-// Helpers shared by the unit tests: an in-memory trace sink, paths, and running the binary.
+// Helpers shared by the unit tests: an in-memory trace sink, paths, running the binary (in the
+// foreground or as a child to signal), and snapshots of directories.
 #pragma once
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -12,6 +20,8 @@
 #include "model/network.hpp"
 #include "sim/replay_analysis.hpp"
 #include "sim/trace.hpp"
+
+extern char** environ;
 
 namespace revreplay::test {
 
@@ -81,6 +91,64 @@ inline int run_cli(const std::string& args, std::string* err = nullptr) {
   }
   std::filesystem::remove(log);
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+inline std::string slurp(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(f)), {});
+}
+
+// Splits a command line at spaces (no quoting).
+inline std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> v;
+  std::string cur;
+  for (char c : s + " ") {
+    if (c == ' ') {
+      if (!cur.empty()) v.push_back(cur);
+      cur.clear();
+    } else {
+      cur += c;
+    }
+  }
+  return v;
+}
+
+// Starts the binary with args (stdout/stderr to /dev/null, or stderr to `err_file`); its pid.
+inline pid_t spawn(const std::vector<std::string>& args, const std::string& err_file = "/dev/null") {
+  std::vector<std::string> all = {binary()};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 2, err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = 0;
+  if (posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ) != 0) pid = -1;
+  posix_spawn_file_actions_destroy(&fa);
+  return pid;
+}
+
+// The exit code, or 128 + the signal that ended it.
+inline int wait_exit(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return -1;
+}
+
+// Every file under `dir` (relative path -> bytes); {} if `dir` does not exist.
+inline std::map<std::string, std::string> tree(const std::string& dir) {
+  std::map<std::string, std::string> out;
+  std::error_code ec;
+  if (!std::filesystem::exists(dir, ec)) return out;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
+    const std::string rel = std::filesystem::relative(e.path(), dir).string();
+    out[rel + (e.is_directory() ? "/" : "")] = e.is_directory() ? "" : slurp(e.path().string());
+  }
+  return out;
 }
 
 }  // namespace revreplay::test
