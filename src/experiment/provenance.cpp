@@ -94,9 +94,17 @@ std::map<std::string, Provenance> read_provenance(const std::string& dir) {
 void check_provenance(const std::string& dir, const std::map<std::string, Provenance>& conditions,
                       const std::string& what) {
   const std::map<std::string, Provenance> there = read_provenance(dir);
+  // The same conditions, no more and no fewer: a directory holds one sweep.
+  for (const auto& [name, p] : there)
+    if (!conditions.count(name))
+      throw InputError(what + ": '" + dir + "' holds condition '" + io::shown(name, 120) +
+                       "', which this sweep does not have (another grid or sweep file); nothing was changed");
+  for (const auto& [name, p] : conditions)
+    if (!there.count(name))
+      throw InputError(what + ": this sweep's condition '" + io::shown(name, 120) + "' is not in '" + dir +
+                       "' (another grid or sweep file); nothing was changed");
   for (const auto& [name, p] : there) {
     const auto it = conditions.find(name);
-    if (it == conditions.end()) continue;  // (a condition of another grid shape; its parts are not read)
     const std::string d = first_difference(p, it->second);
     if (!d.empty())
       throw InputError(what + ": '" + dir + "' holds results of another configuration" +

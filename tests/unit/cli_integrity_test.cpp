@@ -102,6 +102,11 @@ TEST(Provenance, SweepResumeAndMergeRefuseOtherSweeps) {
   ASSERT_EQ(test::run_cli(base + " --out " + tmp.str("a")), 0);
   expect_refused(base + " --resume --set learn.eta=0.5 --out " + tmp.str("a"), 2, "learn.eta = 0.01 there, 0.5 now",
                  tmp.str("a"));
+  // An edited grid: another set of conditions in the same directory.
+  write(tmp.str("s2.ini"), "[sweep]\nexperiments = 2\ntrials = 2\nseed = 3\n[set]\nbody.model = kinematic\n"
+                           "numerics.integrator = euler\n[grid]\nreplay.enabled = true\n");
+  expect_refused("sweep --quiet --config " + tmp.str("s2.ini") + " --resume --out " + tmp.str("a"), 2,
+                 "holds condition 'reference__replay.enabled=false', which this sweep does not have", tmp.str("a"));
   // Shards of two different sweeps (another --set) do not merge; nothing is written.
   ASSERT_EQ(test::run_cli(base + " --shard 1/2 --out " + tmp.str("s1")), 0);
   ASSERT_EQ(test::run_cli(base + " --shard 2/2 --set learn.eta=0.5 --out " + tmp.str("s2")), 0);
