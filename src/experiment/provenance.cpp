@@ -94,6 +94,9 @@ std::map<std::string, Provenance> read_provenance(const std::string& dir) {
 void check_provenance(const std::string& dir, const std::map<std::string, Provenance>& conditions,
                       const std::string& what) {
   const std::map<std::string, Provenance> there = read_provenance(dir);
+  // Nothing recorded (a new directory, resumed from the start as a requeued job does): every
+  // part found is still checked against its own digest.
+  if (there.empty()) return;
   // The same conditions, no more and no fewer: a directory holds one sweep.
   for (const auto& [name, p] : there)
     if (!conditions.count(name))

@@ -102,6 +102,9 @@ TEST(Provenance, SweepResumeAndMergeRefuseOtherSweeps) {
   ASSERT_EQ(test::run_cli(base + " --out " + tmp.str("a")), 0);
   expect_refused(base + " --resume --set learn.eta=0.5 --out " + tmp.str("a"), 2, "learn.eta = 0.01 there, 0.5 now",
                  tmp.str("a"));
+  // --resume into a new directory starts from nothing (a requeued array task does this).
+  EXPECT_EQ(test::run_cli(base + " --resume --out " + tmp.str("new")), 0);
+  EXPECT_EQ(slurp(tmp.str("new/trials_all.csv")), slurp(tmp.str("a/trials_all.csv")));
   // An edited grid: another set of conditions in the same directory.
   write(tmp.str("s2.ini"), "[sweep]\nexperiments = 2\ntrials = 2\nseed = 3\n[set]\nbody.model = kinematic\n"
                            "numerics.integrator = euler\n[grid]\nreplay.enabled = true\n");
