@@ -16,6 +16,14 @@ for t in config trajectory weights sweep part manifest; do
   mkdir -p "$work/$t"
   cp tests/fuzz/corpus/$t/* "$work/$t/"
   echo "fuzz: $t for ${FUZZ_SECONDS:-30} s" >&2
-  build-fuzz/tests/fuzz/fuzz_$t -max_total_time="${FUZZ_SECONDS:-30}" -timeout=10 -rss_limit_mb=2048 \
-    -print_final_stats=1 "$work/$t" 2>&1 | tail -3
+  if ! build-fuzz/tests/fuzz/fuzz_$t -max_total_time="${FUZZ_SECONDS:-30}" -timeout=10 -rss_limit_mb=2048 \
+      -print_final_stats=1 -artifact_prefix="$work/" "$work/$t" > "$work/$t.log" 2>&1; then
+    grep -v '^#' "$work/$t.log" | tail -40 >&2
+    for a in "$work"/crash-* "$work"/timeout-* "$work"/oom-*; do
+      [ -e "$a" ] && { echo "fuzz: failing input $a:" >&2; od -c "$a" | head -20 >&2; }
+    done
+    echo "fuzz: $t FAILED" >&2
+    exit 1
+  fi
+  tail -3 "$work/$t.log"
 done

@@ -62,7 +62,7 @@ RerunManifest parse_rerun_manifest(const std::string& text, const std::string& w
   json m;
   try {
     m = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // a syntax error, or a number out of range (1e400)
     throw InputError(where + ": not valid JSON (" + std::string(e.what()) + ")");
   }
   if (!m.is_object()) throw InputError(where + ": not a JSON object (not a revreplay manifest)");

@@ -454,6 +454,8 @@ TEST(Rerun, ChangedInputsAndSelfCallingManifestsAreRefused) {
   expect_refused("rerun --manifest " + tmp.str("self.json") + " --out " + tmp.str("c"), 2, "names 'rerun'", tmp.str());
   write(tmp.str("bad.json"), "{\"argv\": [\"revreplay\", \"run\"");
   expect_refused("rerun --manifest " + tmp.str("bad.json") + " --out " + tmp.str("c"), 2, "not valid JSON", tmp.str());
+  write(tmp.str("big.json"), "{\"argv\": [\"revreplay\", \"run\"], \"seed\": 1e400}");  // found by fuzz_manifest
+  expect_refused("rerun --manifest " + tmp.str("big.json") + " --out " + tmp.str("c"), 2, "not valid JSON", tmp.str());
   write(tmp.str("none.json"), "{\"tool\": \"revreplay\"}");
   expect_refused("rerun --manifest " + tmp.str("none.json") + " --out " + tmp.str("c"), 2, "no \"argv\"", tmp.str());
   // The rerun's own --out is owned like any other.
