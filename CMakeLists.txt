@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(revreplay VERSION 0.1.0 LANGUAGES C CXX)
+project(revreplay VERSION 0.2.0 LANGUAGES C CXX)
 
 # C is enabled because SUNDIALS' exported targets (nvecopenmp) need it.
 set(CMAKE_CXX_STANDARD 20)
@@ -10,18 +10,23 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-option(REVREPLAY_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
+option(REVREPLAY_NATIVE "Optimise for this machine's CPU (-march=native); the default is baseline x86-64" OFF)
 option(REVREPLAY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(REVREPLAY_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(REVREPLAY_BENCH "Build Google Benchmark targets" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+# No fused multiply-add contraction (GCC contracts by default in C++ whenever the target has FMA):
+# every operation is rounded as written, so a -march=native build gives the same bits as the
+# portable one (docs/numerics.md, "Same results on every build").
+add_compile_options(-ffp-contract=off)
 if(CMAKE_BUILD_TYPE STREQUAL "Release")
   # -fno-trapping-math lets GCC if-convert comparisons, so the model's exp loops vectorise; it
   # does not change any result (no reassociation, no fast-math).
   add_compile_options(-O3 -fopenmp-simd -fno-trapping-math)
   if(REVREPLAY_NATIVE)
     add_compile_options(-march=native)
+    add_compile_definitions(REVREPLAY_NATIVE_BUILD)
   endif()
 endif()
 if(REVREPLAY_FUZZ)
@@ -52,6 +57,28 @@ if(NOT REVREPLAY_GIT_REV)
 endif()
 
 add_subdirectory(src)
+
+# Install: bin/revreplay, lib/librevreplay.a + include/revreplay + lib/cmake/revreplay (the
+# revreplay::core package), and share/revreplay (presets, trajectories, sweep configs, the
+# figure, report and SLURM scripts, the main job). docs/install.md.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set(REVREPLAY_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/revreplay)
+set(REVREPLAY_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/revreplay)
+install(EXPORT revreplayTargets NAMESPACE revreplay:: DESTINATION ${REVREPLAY_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/revreplayConfig.cmake.in ${CMAKE_BINARY_DIR}/revreplayConfig.cmake
+  INSTALL_DESTINATION ${REVREPLAY_INSTALL_CMAKEDIR} PATH_VARS REVREPLAY_INSTALL_DATADIR)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/revreplayConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/revreplayConfig.cmake ${CMAKE_BINARY_DIR}/revreplayConfigVersion.cmake
+        DESTINATION ${REVREPLAY_INSTALL_CMAKEDIR})
+install(DIRECTORY models/ DESTINATION ${REVREPLAY_INSTALL_DATADIR}/models FILES_MATCHING PATTERN "*.ini")
+install(DIRECTORY validation/ DESTINATION ${REVREPLAY_INSTALL_DATADIR}/validation
+        FILES_MATCHING PATTERN "*.csv" PATTERN "*.ini" PATTERN "*.py")
+install(DIRECTORY experiments/ DESTINATION ${REVREPLAY_INSTALL_DATADIR}/experiments
+        FILES_MATCHING PATTERN "*.ini" PATTERN "*.py" PATTERN "*.sbatch")
+install(PROGRAMS experiments/fig4.sh DESTINATION ${REVREPLAY_INSTALL_DATADIR}/experiments)
+install(PROGRAMS scripts/main.sh DESTINATION ${REVREPLAY_INSTALL_DATADIR}/scripts)
+install(FILES README.md LICENSE CITATION.cff CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
 if(REVREPLAY_FUZZ)
   add_subdirectory(tests/fuzz)

@@ -1,6 +1,10 @@
-# One library with the whole simulator, one executable. Sources are picked up by folder so that
-# each room of src/ (model, integrate, body, sim, experiment, io) stays self-contained.
+# Two libraries and one executable. revreplay_core is the simulator (common, model, integrate,
+# body, sim, experiment, io), installed and exported as revreplay::core; revreplay_cli holds the
+# commands of the `revreplay` executable and is not part of the installed library. Sources are
+# picked up by folder so that each room of src/ stays self-contained.
+include(GNUInstallDirs)
 file(GLOB_RECURSE REVREPLAY_LIB_SOURCES CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/common/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/model/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/integrate/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/body/*.cpp
@@ -12,17 +16,28 @@ list(FILTER REVREPLAY_CLI_SOURCES EXCLUDE REGEX ".*/main\\.cpp$")
 
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.hpp @ONLY)
 
-add_library(revreplay_core STATIC ${REVREPLAY_LIB_SOURCES} ${REVREPLAY_CLI_SOURCES})
-target_compile_definitions(revreplay_core PRIVATE REVREPLAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_include_directories(revreplay_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_library(revreplay_core STATIC ${REVREPLAY_LIB_SOURCES})
+add_library(revreplay::core ALIAS revreplay_core)
+# PIC so that the Python module (a shared object) can link the same library.
+set_target_properties(revreplay_core PROPERTIES EXPORT_NAME core OUTPUT_NAME revreplay POSITION_INDEPENDENT_CODE ON)
+target_include_directories(revreplay_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/revreplay>)
 target_link_libraries(revreplay_core PUBLIC
   SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunlinsolspgmr
   SUNDIALS::sunnonlinsolfixedpoint SUNDIALS::sunnonlinsolnewton
   Eigen3::Eigen Boost::program_options PkgConfig::ODE Threads::Threads
   OpenSSL::Crypto nlohmann_json::nlohmann_json)
 
+add_library(revreplay_cli STATIC ${REVREPLAY_CLI_SOURCES})
+set_target_properties(revreplay_cli PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# The source tree is the last place the CLI looks for its data files (cli/common.hpp data_file).
+target_compile_definitions(revreplay_cli PRIVATE REVREPLAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(revreplay_cli PUBLIC revreplay_core)
+
 add_executable(revreplay cli/main.cpp)
-target_link_libraries(revreplay PRIVATE revreplay_core)
+target_link_libraries(revreplay PRIVATE revreplay_cli)
 set_target_properties(revreplay PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 # The presets in models/ are embedded in the binary, so `--preset paper` works from anywhere.
@@ -36,3 +51,11 @@ foreach(f ${REVREPLAY_PRESETS})
 endforeach()
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/io/presets_embedded.hpp.in
                ${CMAKE_CURRENT_BINARY_DIR}/generated/io/presets_embedded.hpp @ONLY)
+
+# Install: the executable, the library with its headers and CMake package, and the data.
+install(TARGETS revreplay RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS revreplay_core EXPORT revreplayTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/revreplay
+        FILES_MATCHING PATTERN "*.hpp" PATTERN "cli" EXCLUDE)
+install(DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/generated/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/revreplay
+        FILES_MATCHING PATTERN "*.hpp")

@@ -19,3 +19,13 @@ if(REVREPLAY_BENCH)
     target_compile_definitions(revreplay_bench PRIVATE REVREPLAY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()
 endif()
+
+# Every shipped .ini parses with Python's configparser.
+add_test(NAME Configs.ParseWithPythonConfigparser COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/configs_parse.py
+         ${PROJECT_SOURCE_DIR})
+
+# Install from a copy of the source, delete the copy, run everything from the prefix; the
+# native build's results equal this (portable) build's. Minutes: a build of its own.
+add_test(NAME Install.FromACopyWithTheSourceRemoved
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:revreplay>)
+set_tests_properties(Install.FromACopyWithTheSourceRemoved PROPERTIES TIMEOUT 1500 LABELS install)

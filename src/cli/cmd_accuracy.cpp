@@ -15,8 +15,9 @@ int cmd_accuracy(int argc, char** argv) {
   po::options_description desc("accuracy options");
   desc.add_options()
       ("out", po::value<std::string>(), "output directory")
-      ("trajectory", po::value<std::string>()->default_value(std::string(REVREPLAY_SOURCE_DIR) + "/validation/trajectories/winding_two_goals.csv"),
-       "trajectory CSV (default: a winding path with a wall hit, two goal visits with replay and a new start)")
+      ("trajectory", po::value<std::string>(),
+       "trajectory CSV (default: DATA/validation/trajectories/winding_two_goals.csv, a winding path with a wall hit, "
+       "two goal visits with replay and a new start; DATA is the installed share/revreplay or the source tree)")
       ("seed", po::value<unsigned long long>()->default_value(1), "seed of the initial weights")
       ("dts", po::value<std::string>()->default_value("0.02,0.01,0.005,0.002,0.001,0.0005,0.0001"), "Euler steps (s)")
       ("rtols", po::value<std::string>()->default_value("1e-3,1e-4,1e-5,1e-6,1e-7,1e-8,1e-9"), "CVODE tolerances")
@@ -33,7 +34,8 @@ int cmd_accuracy(int argc, char** argv) {
     return 0;
   if (!vm.count("out")) throw InputError("--out is required (see --help)");
   const io::ResolvedConfig rc = resolve_model(vm);
-  const std::string traj = vm["trajectory"].as<std::string>();
+  const std::string traj = vm.count("trajectory") ? vm["trajectory"].as<std::string>()
+                                                   : data_file("validation/trajectories/winding_two_goals.csv");
   const std::vector<sim::TrajectoryRow> rows = io::read_trajectory(traj);
   experiment::AccuracySpec spec;
   spec.seed = vm["seed"].as<unsigned long long>();
@@ -106,8 +108,12 @@ int cmd_accuracy(int argc, char** argv) {
   throw_if_interrupted();
   dir->commit();
   std::cerr << "accuracy: reference (rtol " << spec.ref_rtol << ") vs rtol " << spec.check_rtol << ": "
-            << r.reference_vs_tighter << "; Euler order " << r.euler_order << " (plain), " << r.published_order
-            << " (published stepper); wrote " << out << "\n";
+            << r.reference_vs_tighter << "; ";
+  if (std::isfinite(r.euler_order) && std::isfinite(r.published_order))
+    std::cerr << "Euler order " << r.euler_order << " (plain), " << r.published_order << " (published stepper)";
+  else
+    std::cerr << "Euler orders not fitted (they need two --dts <= 0.005 s; null in accuracy.json)";
+  std::cerr << "; wrote " << out << "\n";
   return 0;
 }
 

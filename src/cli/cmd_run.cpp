@@ -2,7 +2,6 @@
 #include <chrono>
 #include <csignal>
 #include <iostream>
-#include <thread>
 
 #include "cli/common.hpp"
 #include "experiment/runner.hpp"
@@ -32,11 +31,11 @@ int cmd_run(int argc, char** argv) {
       ("trials", po::value<int>()->default_value(20), "trials per experiment")
       ("experiments", po::value<int>()->default_value(40), "independent experiments")
       ("seed", po::value<unsigned long long>()->default_value(1), "seed of every random stream")
-      ("threads", po::value<int>()->default_value(int(std::max(1u, std::thread::hardware_concurrency()))), "worker threads")
       ("body", po::value<std::string>(), "robot body: ode|kinematic (body.model)")
       ("record-trajectory", "write every pose (10 ms) and event to DIR/trajectories/")
       ("record-weights", "write the weights at the start and after every trial to DIR/weights/")
       ("quiet", "no progress line");
+  add_threads_option(desc);
   add_output_options(desc, true);
   add_model_options(desc);
   po::variables_map vm;
@@ -56,7 +55,8 @@ int cmd_run(int argc, char** argv) {
   spec.trials = vm["trials"].as<int>();
   spec.experiments = vm["experiments"].as<int>();
   spec.seed = vm["seed"].as<unsigned long long>();
-  spec.threads = vm["threads"].as<int>();
+  const ThreadCount threads = threads_option(vm);
+  spec.threads = threads.n;
   spec.out = vm["out"].as<std::string>();
   spec.record_trajectory = vm.count("record-trajectory") > 0;
   spec.record_weights = vm.count("record-weights") > 0;
@@ -66,7 +66,6 @@ int cmd_run(int argc, char** argv) {
   if (spec.trials < 1 || spec.trials > 100000) throw InputError("--trials " + std::to_string(spec.trials) + " must be in [1, 100000]");
   if (spec.experiments < 1 || spec.experiments > 10000000)
     throw InputError("--experiments " + std::to_string(spec.experiments) + " must be in [1, 10000000]");
-  if (spec.threads < 1 || spec.threads > 1024) throw InputError("--threads " + std::to_string(spec.threads) + " must be in [1, 1024]");
   io::Json inputs;
   add_model_input_digests(vm, inputs);
   const std::unique_ptr<io::OutputDir> dir = claim_output(vm, true);
@@ -83,6 +82,7 @@ int cmd_run(int argc, char** argv) {
   run.integer("experiments", spec.experiments)
       .integer("trials", spec.trials)
       .integer("threads", spec.threads)
+      .str("threads_from", threads.source)
       .integer("completed", o.completed)
       .integer("resumed", o.resumed)
       .integer("failed", long(o.failures.size()))

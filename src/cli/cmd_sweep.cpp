@@ -3,7 +3,6 @@
 #include <csignal>
 #include <filesystem>
 #include <iostream>
-#include <thread>
 
 #include "cli/common.hpp"
 #include "experiment/runner.hpp"
@@ -30,7 +29,7 @@ constexpr const char* kMergeUsage =
 
 std::string manifest(const experiment::SweepConfig& cfg, const std::string& command_line,
                      const std::vector<std::string>& argv, const std::string& started,
-                     const experiment::SweepOutcome* o, const std::string& shard, int threads) {
+                     const experiment::SweepOutcome* o, const std::string& shard, const ThreadCount& threads) {
   io::Json conds;
   for (const auto& c : cfg.conditions) {
     io::Json j;
@@ -49,7 +48,8 @@ std::string manifest(const experiment::SweepConfig& cfg, const std::string& comm
         .boolean("interrupted", o->interrupted)
         .num("wall_seconds", o->wall_seconds)
         .num("simulated_seconds", o->simulated_seconds)
-        .integer("threads", threads)
+        .integer("threads", threads.n)
+        .str("threads_from", threads.source)
         .str("shard", shard);
   }
   // Every input file: the sweep file, and the presets it names that are files.
@@ -89,11 +89,11 @@ int cmd_sweep(int argc, char** argv) {
   desc.add_options()
       ("config", po::value<std::string>(), "sweep file (experiments/*.ini)")
       ("out", po::value<std::string>(), "output directory")
-      ("threads", po::value<int>()->default_value(int(std::max(1u, std::thread::hardware_concurrency()))), "worker threads")
       ("shard", po::value<std::string>()->default_value("1/1"), "run the K-th of N disjoint slices (K/N)")
       ("set", po::value<std::vector<std::string>>()->composing(), "override a parameter in every condition (key=value)")
       ("dry-run", "list the conditions and the work, run nothing")
       ("quiet", "no progress line");
+  add_threads_option(desc);
   add_output_options(desc, true);
   po::variables_map vm;
   if (!parse(argc, argv, desc, vm, kSweepUsage)) return 0;
@@ -101,8 +101,8 @@ int cmd_sweep(int argc, char** argv) {
   const std::vector<std::string> sets = vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>{};
   const experiment::SweepConfig cfg = experiment::read_sweep(vm["config"].as<std::string>(), sets);
   const experiment::Shard shard = experiment::parse_shard(vm["shard"].as<std::string>());
-  const int threads = vm["threads"].as<int>();
-  if (threads < 1 || threads > 1024) throw InputError("--threads " + std::to_string(threads) + " must be in [1, 1024]");
+  const ThreadCount tc = threads_option(vm);
+  const int threads = tc.n;
   if (vm.count("dry-run")) {
     std::cout << cfg.conditions.size() << " conditions x " << cfg.experiments << " experiments x " << cfg.trials
               << " trials (shard " << shard.k << "/" << shard.n << ")\n";
@@ -119,7 +119,7 @@ int cmd_sweep(int argc, char** argv) {
                                                            vm.count("quiet") > 0, stop);
   if (shard.n == 1) experiment::assemble(cfg, out);
   io::write_text(out + (shard.n == 1 ? "/manifest.json" : "/manifest_shard" + std::to_string(shard.k) + ".json"),
-                 manifest(cfg, command_line(argc, argv), argv_list(argc, argv), started, &o, vm["shard"].as<std::string>(), threads));
+                 manifest(cfg, command_line(argc, argv), argv_list(argc, argv), started, &o, vm["shard"].as<std::string>(), tc));
   std::cerr << "sweep: " << o.done << "/" << o.items << " items (" << o.resumed << " resumed, " << o.failed
             << " failed) in " << o.wall_seconds << " s, " << o.simulated_seconds << " s simulated";
   if (o.interrupted) std::cerr << ", interrupted";
@@ -154,7 +154,7 @@ int cmd_merge(int argc, char** argv) {
   const std::unique_ptr<io::OutputDir> dir = claim_output(vm, false);
   const std::string started = io::now_utc();
   const int n = experiment::merge_shards(cfg, out, vm["shards"].as<std::vector<std::string>>());
-  io::write_text(out + "/manifest.json", manifest(cfg, command_line(argc, argv), argv_list(argc, argv), started, nullptr, "", 0));
+  io::write_text(out + "/manifest.json", manifest(cfg, command_line(argc, argv), argv_list(argc, argv), started, nullptr, "", ThreadCount{}));
   const int total = int(cfg.conditions.size()) * cfg.experiments;
   std::cerr << "merge: " << n << "/" << total << " items complete, wrote " << out << "\n";
   dir->commit();

@@ -1,6 +1,9 @@
 #include "cli/common.hpp"
 
+#include <sched.h>
+
 #include <charconv>
+#include <cstdlib>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -34,6 +37,57 @@ constexpr Shortcut kShortcuts[] = {
 };
 
 }  // namespace
+
+std::string data_file(const std::string& relative) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> roots;
+  if (const char* env = std::getenv("REVREPLAY_DATA"); env && *env) roots.emplace_back(env);
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) roots.push_back(exe.parent_path().parent_path() / "share" / "revreplay");
+  roots.emplace_back(REVREPLAY_SOURCE_DIR);
+  std::string tried;
+  for (const fs::path& r : roots) {
+    const fs::path p = r / relative;
+    if (fs::is_regular_file(p, ec)) return p.string();
+    tried += (tried.empty() ? "" : ", ") + p.string();
+  }
+  throw InputError("cannot find revreplay's " + relative + " (looked in " + tried +
+                   "); set REVREPLAY_DATA to the installed share/revreplay, or name the file explicitly");
+}
+
+ThreadCount default_threads() {
+  ThreadCount t;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  t.n = sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set) : 1;
+  t.n = std::max(1, t.n);
+  t.source = "affinity";
+  if (const char* slurm = std::getenv("SLURM_CPUS_PER_TASK"); slurm && *slurm) {
+    char* end = nullptr;
+    const long v = std::strtol(slurm, &end, 10);
+    if (*end != '\0' || v < 1 || v > 1024)
+      throw InputError("SLURM_CPUS_PER_TASK='" + io::shown(slurm) + "' is not a whole number in [1, 1024]");
+    if (v < t.n) {
+      t.n = int(v);
+      t.source = "SLURM_CPUS_PER_TASK";
+    }
+  }
+  return t;
+}
+
+void add_threads_option(po::options_description& desc) {
+  desc.add_options()("threads", po::value<int>(),
+                     ("worker threads (default: the CPUs this process may use, capped by SLURM_CPUS_PER_TASK; "
+                      "here " + std::to_string(default_threads().n) + ")").c_str());
+}
+
+ThreadCount threads_option(const po::variables_map& vm) {
+  if (!vm.count("threads")) return default_threads();
+  const int n = vm["threads"].as<int>();
+  if (n < 1 || n > 1024) throw InputError("--threads " + std::to_string(n) + " must be in [1, 1024]");
+  return {n, "--threads"};
+}
 
 void add_model_options(po::options_description& desc) {
   desc.add_options()

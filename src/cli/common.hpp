@@ -36,6 +36,22 @@ bool parse(int argc, char** argv, const po::options_description& desc, po::varia
 std::string command_line(int argc, char** argv);
 std::vector<std::string> argv_list(int argc, char** argv);
 std::string current_dir();
+// The worker threads by default: the CPUs this process may run on (sched_getaffinity, so
+// `taskset` and cgroup CPU sets count), capped by SLURM_CPUS_PER_TASK when set. `source` says
+// which decided ("affinity", "SLURM_CPUS_PER_TASK").
+struct ThreadCount {
+  int n = 1;
+  std::string source;
+};
+ThreadCount default_threads();
+// Adds --threads N (default: default_threads()).
+void add_threads_option(po::options_description& desc);
+// --threads, range-checked ([1, 1024]); `source` is "--threads" when given.
+ThreadCount threads_option(const po::variables_map& vm);
+// A file shipped with revreplay (presets, validation trajectories, scripts), by its path inside
+// the source tree: looked up in $REVREPLAY_DATA, then in <bin>/../share/revreplay (an installed
+// copy), then in the source tree this binary was built from. InputError if none has it.
+std::string data_file(const std::string& relative);
 // Adds --force (and, if `resumable`, --resume) to desc.
 void add_output_options(po::options_description& desc, bool resumable);
 // Claims --out: created if absent, locked against a second process, refused if not empty unless

@@ -6,6 +6,7 @@
 // The state vector uses revreplay's own -O3 vector operations (fast_nvector.hpp).
 // Every SUNDIALS call is checked; a failed step names the flag, the time and the components
 // with the largest weighted local error.
+#include "common/cpu_dispatch.hpp"
 #include <cvode/cvode.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_spgmr.h>
@@ -77,7 +78,7 @@ struct FusedFixedPoint {
 
   static FusedFixedPoint* of(SUNNonlinearSolver nls) { return static_cast<FusedFixedPoint*>(nls->content); }
 
-  static int solve(SUNNonlinearSolver nls, N_Vector, N_Vector ycor, N_Vector w, sunrealtype tol, sunbooleantype,
+  REVREPLAY_HOT static int solve(SUNNonlinearSolver nls, N_Vector, N_Vector ycor, N_Vector w, sunrealtype tol, sunbooleantype,
                    void* mem) {
     FusedFixedPoint* fp = of(nls);
     sunrealtype tcur = 0, gamma = 0, rl1 = 0;
@@ -254,7 +255,7 @@ class Cvode final : public Integrator {
     }
   }
 
-  static int ewt_tramp(N_Vector y, N_Vector w, void* ud) {
+  REVREPLAY_HOT static int ewt_tramp(N_Vector y, N_Vector w, void* ud) {
     const auto* self = static_cast<const Cvode*>(ud);
     const double* yd = vector_data(y);
     double* wd = vector_data(w);

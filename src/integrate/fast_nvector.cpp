@@ -1,3 +1,4 @@
+#include "common/cpu_dispatch.hpp"
 #include "integrate/fast_nvector.hpp"
 
 #include "model/reduce.hpp"
@@ -19,7 +20,7 @@ inline Content* C(N_Vector v) { return static_cast<Content*>(v->content); }
 inline sunrealtype* D(N_Vector v) { return C(v)->data; }
 inline sunindextype N(N_Vector v) { return C(v)->shared->n; }
 
-void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z) {
+REVREPLAY_HOT void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z) {
   const sunrealtype* xd = D(x);
   const sunrealtype* yd = D(y);
   sunrealtype* zd = D(z);
@@ -38,7 +39,7 @@ void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z
   for (sunindextype i = 0; i < n; ++i) zd[i] = a * xd[i] + b * yd[i];
 }
 
-void set_const(sunrealtype c, N_Vector z) {
+REVREPLAY_HOT void set_const(sunrealtype c, N_Vector z) {
   std::fill(D(z), D(z) + N(z), c);
 }
 
@@ -58,7 +59,7 @@ void div(N_Vector x, N_Vector y, N_Vector z) {
   for (sunindextype i = 0; i < n; ++i) zd[i] = xd[i] / yd[i];
 }
 
-void scale(sunrealtype c, N_Vector x, N_Vector z) {
+REVREPLAY_HOT void scale(sunrealtype c, N_Vector x, N_Vector z) {
   const sunrealtype* xd = D(x);
   sunrealtype* zd = D(z);
   const sunindextype n = N(x);
@@ -109,7 +110,7 @@ sunrealtype max_norm(N_Vector x) {
   return m;
 }
 
-sunrealtype wsqrsum(N_Vector x, N_Vector w) {
+REVREPLAY_HOT sunrealtype wsqrsum(N_Vector x, N_Vector w) {
   const sunrealtype *xd = D(x), *wd = D(w);
   const sunindextype n = N(x);
   return model::fixed_sum(n, [&](sunindextype i) {
@@ -118,7 +119,7 @@ sunrealtype wsqrsum(N_Vector x, N_Vector w) {
   });
 }
 
-sunrealtype wsqrsum_mask(N_Vector x, N_Vector w, N_Vector id) {
+REVREPLAY_HOT sunrealtype wsqrsum_mask(N_Vector x, N_Vector w, N_Vector id) {
   const sunrealtype *xd = D(x), *wd = D(w), *m = D(id);
   const sunindextype n = N(x);
   return model::fixed_sum(n, [&](sunindextype i) {
@@ -197,7 +198,7 @@ sunrealtype min_quotient(N_Vector num, N_Vector den) {
 }
 
 // ---- fused operations
-int linear_combination(int nv, sunrealtype* c, N_Vector* X, N_Vector z) {
+REVREPLAY_HOT int linear_combination(int nv, sunrealtype* c, N_Vector* X, N_Vector z) {
   const sunindextype n = N(z);
   sunrealtype* zd = D(z);
   int start = 0;
@@ -231,7 +232,7 @@ int linear_combination(int nv, sunrealtype* c, N_Vector* X, N_Vector z) {
   return 0;
 }
 
-int scale_add_multi(int nv, sunrealtype* a, N_Vector x, N_Vector* Y, N_Vector* Z) {
+REVREPLAY_HOT int scale_add_multi(int nv, sunrealtype* a, N_Vector x, N_Vector* Y, N_Vector* Z) {
   const sunindextype n = N(x);
   const sunrealtype* xd = D(x);
   for (int k = 0; k < nv; ++k) {
@@ -254,7 +255,7 @@ int linear_sum_vector_array(int nv, sunrealtype a, N_Vector* X, sunrealtype b, N
   return 0;
 }
 
-int scale_vector_array(int nv, sunrealtype* c, N_Vector* X, N_Vector* Z) {
+REVREPLAY_HOT int scale_vector_array(int nv, sunrealtype* c, N_Vector* X, N_Vector* Z) {
   for (int k = 0; k < nv; ++k) scale(c[k], X[k], Z[k]);
   return 0;
 }

@@ -132,6 +132,10 @@ void PublishedStepper::wall_updates() {
 }
 
 StepEvents PublishedStepper::step(double px, double py, double theta, int reward, const double* sample_y) {
+  return step_impl(px, py, theta, reward, sample_y);
+}
+
+StepEvents PublishedStepper::step_impl(double px, double py, double theta, int reward, const double* sample_y) {
   StepEvents ev;
   const model::Params& p = p_;
   const double dt = p.dt;

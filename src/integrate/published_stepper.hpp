@@ -32,6 +32,7 @@
 #include <array>
 #include <vector>
 
+#include "common/cpu_dispatch.hpp"
 #include "model/network.hpp"
 
 namespace revreplay::integrate {
@@ -78,9 +79,11 @@ class PublishedStepper {
   void set_weights(const double* W);
 
  private:
-  void update_column(int j, double cs);
+  // (step's body; its own name so that it can be compiled per CPU, common/cpu_dispatch.hpp)
+  REVREPLAY_HOT StepEvents step_impl(double px, double py, double theta, int reward, const double* sample_y);
+  REVREPLAY_HOT void update_column(int j, double cs);
   void wall_updates();
-  void decay_and_accumulate(const double* g, const double* xp, double dt);
+  REVREPLAY_HOT void decay_and_accumulate(const double* g, const double* xp, double dt);
 
   const model::Network& net_;
   const model::Params& p_;

@@ -49,35 +49,47 @@ Network::Network(const Params& p) : p_(p) {
   code_den_ = p_.heading_width == HeadingWidth::theta_d ? td * td : 2.0 * td * td;
 }
 
-void Network::place_input(double px, double py, double* out) const {
-  const double k = 1.0 / (2.0 * p_.field_width * p_.field_width);
+namespace {
+REVREPLAY_HOT void place_input_kernel(double px, double py, double k, double amp, const double* cx, const double* cy,
+                                      double* out) {
   double ex[kGrid], ey[kGrid];
 #pragma omp simd
   for (int c = 0; c < kGrid; ++c) {
-    const double d = px - cx_[c];
+    const double d = px - cx[c];
     ex[c] = vexp(-d * d * k);
   }
 #pragma omp simd
   for (int r = 0; r < kGrid; ++r) {
-    const double d = py - cy_[r];
-    ey[r] = p_.I_place_max * vexp(-d * d * k);
+    const double d = py - cy[r];
+    ey[r] = amp * vexp(-d * d * k);
   }
   for (int r = 0; r < kGrid; ++r)
 #pragma omp simd
     for (int c = 0; c < kGrid; ++c) out[r * kGrid + c] = ey[r] * ex[c];
 }
+}  // namespace
 
-void Network::heading_code(double theta, double* out) const {
-  double th = std::fmod(theta, 2 * kPi);
-  if (th < 0) th += 2 * kPi;
-  const double inv = 1.0 / code_den_;
+void Network::place_input(double px, double py, double* out) const {
+  place_input_kernel(px, py, 1.0 / (2.0 * p_.field_width * p_.field_width), p_.I_place_max, cx_.data(), cy_.data(), out);
+}
+
+namespace {
+// (A file-local kernel: GCC 12 cannot call target_clones member functions from other files.)
+REVREPLAY_HOT void heading_code_kernel(double th, double inv, const double* angle, double* out) {
 #pragma omp simd
   for (int i = 0; i < kAction; ++i) {
-    double d = th - angle_[i];  // in (-2pi, 2pi): wrap to (-pi, pi]
+    double d = th - angle[i];  // in (-2pi, 2pi): wrap to (-pi, pi]
     d = d > kPi ? d - 2 * kPi : d;
     d = d <= -kPi ? d + 2 * kPi : d;
     out[i] = vexp(-d * d * inv);
   }
+}
+}  // namespace
+
+void Network::heading_code(double theta, double* out) const {
+  double th = std::fmod(theta, 2 * kPi);
+  if (th < 0) th += 2 * kPi;
+  heading_code_kernel(th, 1.0 / code_den_, angle_.data(), out);
 }
 
 void Network::rate(const double* I, double* x) const {

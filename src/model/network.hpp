@@ -17,6 +17,7 @@
 // caller's Drive and Workspace. Nothing here allocates after construction.
 #pragma once
 
+#include "common/cpu_dispatch.hpp"
 #include <array>
 #include <cstddef>
 #include <vector>
@@ -141,8 +142,8 @@ class Network {
   void action_replay(const double* W, const double* T, const double* x, Workspace& ws,
                      double* yrep) const;
   // The same with the active cells' weight columns already in ws.wcol.
-  void action_mean_cols(const double* x, const Workspace& ws, double* ytilde) const;
-  void action_replay_cols(const double* T, const double* x, const Workspace& ws, double* yrep) const;
+  REVREPLAY_HOT void action_mean_cols(const double* x, const Workspace& ws, double* ytilde) const;
+  REVREPLAY_HOT void action_replay_cols(const double* T, const double* x, const Workspace& ws, double* yrep) const;
   // Population vector (angle, magnitude) of 72 action values (paper eqs. theta_target, m).
   void population_vector(const double* y, double& angle, double& magnitude) const;
 
@@ -182,11 +183,11 @@ class Network {
   double code_den_ = 0;  // theta_d^2 or 2 theta_d^2 (rad^2)
 
   // Stages of rhs().
-  void place_cells_rhs(const double* s, double* out, const Drive& dr, Workspace& ws) const;
-  void compact_place_rhs(const double* s, double* out, const Drive& dr, Workspace& ws, const ColumnMap& cols) const;
+  REVREPLAY_HOT void place_cells_rhs(const double* s, double* out, const Drive& dr, Workspace& ws) const;
+  REVREPLAY_HOT void compact_place_rhs(const double* s, double* out, const Drive& dr, Workspace& ws, const ColumnMap& cols) const;
   void action_factor(const double* s, const Drive& dr, Workspace& ws, const ColumnMap& cols) const;
-  void eligibility_rhs(const double* s, double* out, Workspace& ws, const ColumnMap& cols) const;
-  void weights_rhs(const double* s, double* out, const Drive& dr, const ColumnMap& cols) const;
+  REVREPLAY_HOT void eligibility_rhs(const double* s, double* out, Workspace& ws, const ColumnMap& cols) const;
+  REVREPLAY_HOT void weights_rhs(const double* s, double* out, const Drive& dr, const ColumnMap& cols) const;
 };
 
 }  // namespace revreplay::model

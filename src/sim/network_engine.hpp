@@ -30,6 +30,7 @@
 // state as before.
 #pragma once
 
+#include "common/cpu_dispatch.hpp"
 #include <array>
 #include <limits>
 #include <memory>
@@ -122,7 +123,7 @@ class NetworkEngine {
   void rhs_active(double t, const double* y, double* ydot);
   void roots(double t, const double* y, double* g);  // CVODE: psi caps, entries, clips
   void member_witnesses(const double* y, double* g) const;  // per cell / column (3 x 100)
-  double column_witness(const double* y, int slot) const;
+  REVREPLAY_HOT double column_witness(const double* y, int slot) const;
   double psi_witness(const double* y, int cell) const;
   int n_roots() const { return use_caps_ ? 4 : 0; }
   std::string component_name(int i) const;          // of the full layout

@@ -1,0 +1,8 @@
+# A project outside revreplay that links the installed library: find_package(revreplay).
+cmake_minimum_required(VERSION 3.25)
+project(revreplay_consumer LANGUAGES C CXX)
+set(CMAKE_CXX_STANDARD 20)
+find_package(revreplay 0.2 REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE revreplay::core)
+target_compile_definitions(consumer PRIVATE DATA_DIR="${REVREPLAY_DATA_DIR}")
