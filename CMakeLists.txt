@@ -47,15 +47,6 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
 
-# The git revision is recorded in every manifest.
-execute_process(COMMAND git describe --always --dirty --abbrev=12
-                WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-                OUTPUT_VARIABLE REVREPLAY_GIT_REV OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET)
-if(NOT REVREPLAY_GIT_REV)
-  set(REVREPLAY_GIT_REV "unknown")
-endif()
-
 add_subdirectory(src)
 
 # Install: bin/revreplay, lib/librevreplay.a + include/revreplay + lib/cmake/revreplay (the

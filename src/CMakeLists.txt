@@ -14,10 +14,19 @@ file(GLOB_RECURSE REVREPLAY_LIB_SOURCES CONFIGURE_DEPENDS
 file(GLOB REVREPLAY_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 list(FILTER REVREPLAY_CLI_SOURCES EXCLUDE REGEX ".*/main\\.cpp$")
 
-configure_file(${CMAKE_CURRENT_SOURCE_DIR}/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/version.hpp @ONLY)
+# generated/version.hpp: the project version and the git revision recorded in every manifest,
+# refreshed on every build (cmake/version_header.cmake), not only at configure time.
+set(REVREPLAY_VERSION_ARGS -DSRC=${PROJECT_SOURCE_DIR} -DIN=${CMAKE_CURRENT_SOURCE_DIR}/version.hpp.in
+    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/generated/version.hpp -DPROJECT_VERSION=${PROJECT_VERSION})
+execute_process(COMMAND ${CMAKE_COMMAND} ${REVREPLAY_VERSION_ARGS} -P ${PROJECT_SOURCE_DIR}/cmake/version_header.cmake)
+add_custom_target(revreplay_version ALL
+  COMMAND ${CMAKE_COMMAND} ${REVREPLAY_VERSION_ARGS} -P ${PROJECT_SOURCE_DIR}/cmake/version_header.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/generated/version.hpp
+  COMMENT "git revision for manifests")
 
 add_library(revreplay_core STATIC ${REVREPLAY_LIB_SOURCES})
 add_library(revreplay::core ALIAS revreplay_core)
+add_dependencies(revreplay_core revreplay_version)
 # PIC so that the Python module (a shared object) can link the same library.
 set_target_properties(revreplay_core PROPERTIES EXPORT_NAME core OUTPUT_NAME revreplay POSITION_INDEPENDENT_CODE ON)
 target_include_directories(revreplay_core PUBLIC

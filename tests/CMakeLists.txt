@@ -29,3 +29,8 @@ add_test(NAME Configs.ParseWithPythonConfigparser COMMAND /usr/bin/python3 ${CMA
 add_test(NAME Install.FromACopyWithTheSourceRemoved
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_test.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:revreplay>)
 set_tests_properties(Install.FromACopyWithTheSourceRemoved PROPERTIES TIMEOUT 1500 LABELS install)
+
+# One version everywhere (binary, manifest, CHANGELOG, CITATION.cff, release tag).
+add_test(NAME Release.VersionAgreesEverywhere
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/release/version_test.sh ${PROJECT_SOURCE_DIR}
+                 $<TARGET_FILE:revreplay> ${PROJECT_VERSION})
