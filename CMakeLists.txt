@@ -14,6 +14,7 @@ option(REVREPLAY_NATIVE "Optimise for this machine's CPU (-march=native); the de
 option(REVREPLAY_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(REVREPLAY_FUZZ "Build libFuzzer targets (needs clang)" OFF)
 option(REVREPLAY_BENCH "Build Google Benchmark targets" ON)
+option(REVREPLAY_PYTHON "Build the Python module (pybind11)" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
 # No fused multiply-add contraction (GCC contracts by default in C++ whenever the target has FMA):
@@ -44,10 +45,15 @@ find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(Threads REQUIRED)
 find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 find_package(nlohmann_json 3.10 REQUIRED)
+find_package(HDF5 1.10 REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
 
 add_subdirectory(src)
+# The Python module; not under the sanitizers or the fuzzer (python3 itself is not instrumented).
+if(REVREPLAY_PYTHON AND NOT REVREPLAY_SANITIZE AND NOT REVREPLAY_FUZZ)
+  add_subdirectory(python)
+endif()
 
 # Install: bin/revreplay, lib/librevreplay.a + include/revreplay + lib/cmake/revreplay (the
 # revreplay::core package), and share/revreplay (presets, trajectories, sweep configs, the

@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Installs what revreplay needs from Debian's archive (if missing), then configures and builds
-# it in ./build (Release, -O3 -march=native). Safe to run again.
+# it in ./build (Release, -O3, portable x86-64; the Python module in build/python). Safe to run again.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 pkgs=(build-essential cmake pkg-config libsundials-dev libeigen3-dev libode-dev
       libboost-program-options-dev libssl-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev
-      python3-matplotlib python3-scipy python3-numpy)
+      python3-matplotlib python3-scipy python3-numpy python3-pandas
+      python3-dev pybind11-dev python3-pybind11 libhdf5-dev python3-h5py ffmpeg python3-pil)
 missing=()
 for p in "${pkgs[@]}"; do dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p"); done
 if [ ${#missing[@]} -gt 0 ]; then

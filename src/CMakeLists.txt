@@ -37,7 +37,7 @@ target_link_libraries(revreplay_core PUBLIC
   SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunlinsolspgmr
   SUNDIALS::sunnonlinsolfixedpoint SUNDIALS::sunnonlinsolnewton
   Eigen3::Eigen Boost::program_options PkgConfig::ODE Threads::Threads
-  OpenSSL::Crypto nlohmann_json::nlohmann_json)
+  OpenSSL::Crypto nlohmann_json::nlohmann_json hdf5::hdf5)
 
 add_library(revreplay_cli STATIC ${REVREPLAY_CLI_SOURCES})
 set_target_properties(revreplay_cli PROPERTIES POSITION_INDEPENDENT_CODE ON)

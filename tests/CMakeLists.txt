@@ -24,6 +24,11 @@ endif()
 add_test(NAME Configs.ParseWithPythonConfigparser COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/configs_parse.py
          ${PROJECT_SOURCE_DIR})
 
+# trace --format hdf5: trace.h5 holds the CSVs' numbers to the bit (h5py + numpy).
+add_test(NAME Python.TraceHdf5EqualsCsv COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/trace_hdf5_test.py
+         $<TARGET_FILE:revreplay> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Python.TraceHdf5EqualsCsv PROPERTIES TIMEOUT 300)
+
 # Install from a copy of the source, delete the copy, run everything from the prefix; the
 # native build's results equal this (portable) build's. Minutes: a build of its own.
 add_test(NAME Install.FromACopyWithTheSourceRemoved
@@ -34,3 +39,19 @@ set_tests_properties(Install.FromACopyWithTheSourceRemoved PROPERTIES TIMEOUT 15
 add_test(NAME Release.VersionAgreesEverywhere
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/release/version_test.sh ${PROJECT_SOURCE_DIR}
                  $<TARGET_FILE:revreplay> ${PROJECT_VERSION})
+
+# revreplay animate on a real run --record-activity: frame counts (ffprobe), the replay mark in
+# exactly the replay window, raster, bad input -> exit 2 (tests/python/animate_test.py).
+add_test(NAME Python.AnimateReplay COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/animate_test.py
+         $<TARGET_FILE:revreplay> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Python.AnimateReplay PROPERTIES TIMEOUT 300)
+
+# The Python module against the command line (bit-identical numbers, errors, MazeEnv, Ctrl-C).
+if(TARGET revreplay_python)
+  add_test(NAME Python.ModuleEqualsCli
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/module_test.py $<TARGET_FILE:revreplay> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Python.ModuleEqualsCli PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python" TIMEOUT 600)
+  add_test(NAME Python.ExampleRuns
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/examples/replay_vs_no_replay.py --experiments 2 --trials 4 --out ${CMAKE_CURRENT_BINARY_DIR}/example_out)
+  set_tests_properties(Python.ExampleRuns PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MPLBACKEND=Agg" TIMEOUT 600)
+endif()

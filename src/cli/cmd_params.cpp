@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "cli/common.hpp"
+#include "model/errors.hpp"
 #include "model/params.hpp"
 
 namespace revreplay::cli {
@@ -20,6 +21,16 @@ int cmd_params(int argc, char** argv) {
   if (vm.count("ini")) {
     std::cout << io::to_ini(resolve_model(vm).params);
     return 0;
+  }
+  // The table lists defaults; a model option without --ini would be silently ignored: check it
+  // (a bad key or value is reported as such), then refuse.
+  bool model_option = !vm["preset"].defaulted() || vm.count("set") || vm.count("config");
+  for (const auto& [name, value] : vm)
+    if (name != "preset" && name != "set" && name != "config" && name != "markdown" && !value.defaulted()) model_option = true;
+  if (model_option) {
+    resolve_model(vm);
+    throw InputError("--preset, --config, --set and their shortcuts apply to --ini (print the resolved values); "
+                     "without --ini `params` lists the defaults");
   }
   if (vm.count("markdown")) {
     std::cout << model::parameters_markdown();

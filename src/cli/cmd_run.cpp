@@ -15,7 +15,8 @@ constexpr const char* kUsage =
     "usage: revreplay run --out DIR [--preset reference|paper] [--replay on|off] [--tau-e S] [--eta X]\n"
     "                     [--trials 20] [--experiments 40] [--seed N] [--threads N]\n"
     "                     [--body ode|kinematic] [--integrator cvode|euler] [--record-trajectory]\n"
-    "                     [--record-weights] [--resume | --force] [--set key=value ...]\n"
+    "                     [--record-weights] [--record-activity [--activity-dt 0.01] [--format csv|hdf5]]\n"
+    "                     [--resume | --force] [--set key=value ...]\n"
     "\n"
     "Runs independent experiments (new random weights each) of the water-maze task and writes\n"
     "DIR/trials.csv (one row per trial) and DIR/manifest.json. Results do not depend on --threads.\n"
@@ -34,6 +35,9 @@ int cmd_run(int argc, char** argv) {
       ("body", po::value<std::string>(), "robot body: ode|kinematic (body.model)")
       ("record-trajectory", "write every pose (10 ms) and event to DIR/trajectories/")
       ("record-weights", "write the weights at the start and after every trial to DIR/weights/")
+      ("record-activity", "write pose, place-cell rates, action population vector and events, every phase, to DIR/activity/")
+      ("activity-dt", po::value<double>(), "activity sample interval in seconds of the experiment clock (default 0.01)")
+      ("format", po::value<std::string>(), "activity file format: csv (default) or hdf5")
       ("quiet", "no progress line");
   add_threads_option(desc);
   add_output_options(desc, true);
@@ -60,6 +64,20 @@ int cmd_run(int argc, char** argv) {
   spec.out = vm["out"].as<std::string>();
   spec.record_trajectory = vm.count("record-trajectory") > 0;
   spec.record_weights = vm.count("record-weights") > 0;
+  spec.record_activity = vm.count("record-activity") > 0;
+  if (!spec.record_activity && (vm.count("activity-dt") || vm.count("format")))
+    throw InputError(std::string(vm.count("format") ? "--format" : "--activity-dt") + " applies to --record-activity, which is not given");
+  if (vm.count("activity-dt")) {
+    spec.activity_dt = vm["activity-dt"].as<double>();
+    if (!(spec.activity_dt >= 1e-4 && spec.activity_dt <= 60))
+      throw InputError("--activity-dt " + io::shown(std::to_string(spec.activity_dt)) + " must be in [0.0001, 60] s");
+  }
+  if (vm.count("format")) {
+    const std::string f = vm["format"].as<std::string>();
+    if (f == "csv") spec.activity_format = experiment::ActivityFormat::csv;
+    else if (f == "hdf5") spec.activity_format = experiment::ActivityFormat::hdf5;
+    else throw InputError("--format '" + io::shown(f) + "' is not one of csv|hdf5");
+  }
   spec.resume = vm.count("resume") > 0;
   spec.quiet = vm.count("quiet") > 0;
   spec.label = "run: ";
@@ -68,6 +86,13 @@ int cmd_run(int argc, char** argv) {
     throw InputError("--experiments " + std::to_string(spec.experiments) + " must be in [1, 10000000]");
   io::Json inputs;
   add_model_input_digests(vm, inputs);
+  if (spec.record_activity) {  // the HDF5 activity files carry what the manifest will say
+    io::Json a;
+    a.str("tool", "revreplay").str("command_line", command_line(argc, argv)).raw("build", io::build_info_json())
+        .str("preset", rc.preset).integer("seed", static_cast<long long>(spec.seed))
+        .num("activity_dt", spec.activity_dt).raw("config", io::params_json(rc.params));
+    spec.activity_attrs = a.dump();
+  }
   const std::unique_ptr<io::OutputDir> dir = claim_output(vm, true);
   dir->keep_on_failure();  // finished experiments stay for --resume
 
@@ -106,7 +131,8 @@ int cmd_run(int argc, char** argv) {
       .str("config_sha256", experiment::run_provenance(spec).digest)
       .raw("config", io::params_json(rc.params))
       .raw("run", run.dump())
-      .strings("files", {"trials.csv", "parts/", "provenance.json"});
+      .strings("files", spec.record_activity ? std::vector<std::string>{"trials.csv", "parts/", "provenance.json", "activity/"}
+                                             : std::vector<std::string>{"trials.csv", "parts/", "provenance.json"});
   io::write_text(spec.out + "/manifest.json", m.dump() + "\n");
   std::cerr << "run: " << o.completed << "/" << spec.experiments << " experiments (" << o.resumed << " resumed), "
             << o.simulated_seconds << " s simulated in " << o.wall_seconds << " s";

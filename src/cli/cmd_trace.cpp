@@ -3,13 +3,18 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <iterator>
+#include <memory>
 #include <set>
+#include <utility>
 
 #include "cli/common.hpp"
 #include "io/csv.hpp"
+#include "io/hdf5.hpp"
 #include "io/manifest.hpp"
 #include "model/errors.hpp"
 #include "sim/trace.hpp"
+#include "version.hpp"
 
 namespace revreplay::cli {
 namespace {
@@ -18,10 +23,38 @@ constexpr const char* kUsage =
     "usage: revreplay trace --trajectory traj.csv --out DIR [--preset reference|paper]\n"
     "                       [--integrator cvode|euler] [--dt 0.01] [--rtol 1e-6] [--atol ...]\n"
     "                       [--weights W.csv] [--seed N] [--replay on|off] [--tau-e S] [--eta X]\n"
-    "                       [--sample-dt 0.01] [--snapshot-at t1,t2,...] [--set key=value ...]\n"
+    "                       [--sample-dt 0.01] [--snapshot-at t1,t2,...] [--format csv|hdf5]\n"
+    "                       [--set key=value ...]\n"
     "\n"
     "Drives the network along a prescribed trajectory (header t,x,y,theta,reward) and writes one CSV\n"
-    "per quantity, the final weights and eligibility, snapshots, events.csv and manifest.json.";
+    "per quantity, the final weights and eligibility, snapshots, events.csv and manifest.json\n"
+    "(--format hdf5: the same numbers as datasets of one file, trace.h5, and manifest.json).";
+
+// Nothing non-finite is ever written: the first bad value stops the trace (exit 3).
+void check_finite(double t, const char* block, const double* v, int n) {
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(v[i]))
+      throw NumericalError("non-finite value at t = " + std::to_string(t) + " s: " + block + "_" + std::to_string(i) +
+                           " = " + std::to_string(v[i]) + " (a step too large for the dynamics? try a smaller --dt or CVODE)");
+}
+void check_matrix(double t, const char* block, const double* W) {
+  for (int n = 0; n < model::kSyn; ++n)
+    if (!std::isfinite(W[n]))
+      throw NumericalError("non-finite value at t = " + std::to_string(t) + " s: " + block + "[action " +
+                           std::to_string(n % model::kAction) + ", place " + std::to_string(n / model::kAction) + "]");
+}
+void check_sample(const sim::TraceSample& s) {
+  using model::kAction;
+  using model::kPlace;
+  check_finite(s.t, "rate", s.x, kPlace);
+  check_finite(s.t, "I", s.I, kPlace);
+  check_finite(s.t, "psi", s.psi, kPlace);
+  check_finite(s.t, "D", s.D, kPlace);
+  check_finite(s.t, "F", s.F, kPlace);
+  check_finite(s.t, "I_place", s.place_input, kPlace);
+  check_finite(s.t, "ytilde", s.ytilde, kAction);
+  check_finite(s.t, "y", s.y, kAction);
+}
 
 // Streams every sample into the per-quantity CSVs.
 class CsvSink final : public sim::TraceSink {
@@ -43,15 +76,7 @@ class CsvSink final : public sim::TraceSink {
   void sample(const sim::TraceSample& s) override {
     using model::kAction;
     using model::kPlace;
-    // Nothing non-finite is ever written: the first bad value stops the trace (exit 3).
-    check(s.t, "rate", s.x, kPlace);
-    check(s.t, "I", s.I, kPlace);
-    check(s.t, "psi", s.psi, kPlace);
-    check(s.t, "D", s.D, kPlace);
-    check(s.t, "F", s.F, kPlace);
-    check(s.t, "I_place", s.place_input, kPlace);
-    check(s.t, "ytilde", s.ytilde, kAction);
-    check(s.t, "y", s.y, kAction);
+    check_sample(s);
     rates_.row(s.t, s.x, kPlace);
     currents_.row(s.t, s.I, kPlace);
     psi_.row(s.t, s.psi, kPlace);
@@ -65,18 +90,6 @@ class CsvSink final : public sim::TraceSink {
     std::string line;
     io::append_number(line, t);
     events_.line(line + "," + name);
-  }
-  static void check(double t, const char* block, const double* v, int n) {
-    for (int i = 0; i < n; ++i)
-      if (!std::isfinite(v[i]))
-        throw NumericalError("non-finite value at t = " + std::to_string(t) + " s: " + block + "_" + std::to_string(i) +
-                             " = " + std::to_string(v[i]) + " (a step too large for the dynamics? try a smaller --dt or CVODE)");
-  }
-  static void check_matrix(double t, const char* block, const double* W) {
-    for (int n = 0; n < model::kSyn; ++n)
-      if (!std::isfinite(W[n]))
-        throw NumericalError("non-finite value at t = " + std::to_string(t) + " s: " + block + "[action " +
-                             std::to_string(n % model::kAction) + ", place " + std::to_string(n / model::kAction) + "]");
   }
   void snapshot(std::size_t k, double t, const double* W, const double* e) override {
     check_matrix(t, "W", W);
@@ -99,6 +112,61 @@ class CsvSink final : public sim::TraceSink {
   io::CsvWriter rates_, currents_, psi_, d_, f_, place_, ymean_, y_, events_;
 };
 
+// A 72 x 100 matrix (column-major in memory) in the CSV's layout: row i = action cell i,
+// column j = place cell j, row-major.
+std::vector<double> action_by_place(const double* W_colmajor) {
+  using model::kAction;
+  using model::kPlace;
+  std::vector<double> out(std::size_t(kAction) * kPlace);
+  for (int i = 0; i < kAction; ++i)
+    for (int j = 0; j < kPlace; ++j) out[std::size_t(i) * kPlace + j] = W_colmajor[std::size_t(j) * kAction + i];
+  return out;
+}
+
+// The same numbers as CsvSink, as datasets of one HDF5 file (docs/cli.md, "trace.h5"): /t, one
+// [T, n] dataset per CSV named after it (the CSVs' t column is /t), the snapshots, /events/t
+// and /events/name (written by finish()).
+class Hdf5Sink final : public sim::TraceSink {
+ public:
+  Hdf5Sink(io::H5File& h5, const std::vector<std::string>& snap_tokens) : h5_(h5), tokens_(snap_tokens) {
+    h5_.create_rows("t");
+    for (const auto& [name, n] : kSeries) h5_.create_rows(name, std::size_t(n));
+  }
+  void sample(const sim::TraceSample& s) override {
+    check_sample(s);
+    h5_.append_rows("t", &s.t);
+    const double* v[] = {s.x, s.I, s.psi, s.D, s.F, s.place_input, s.ytilde, s.y};
+    for (std::size_t k = 0; k < std::size(kSeries); ++k) h5_.append_rows(kSeries[k].first, v[k]);
+  }
+  void event(double t, const std::string& name) override {
+    event_t_.push_back(t);
+    event_name_.push_back(name);
+  }
+  void snapshot(std::size_t k, double t, const double* W, const double* e) override {
+    check_matrix(t, "W", W);
+    check_matrix(t, "e", e);
+    h5_.write("weights_t" + tokens_[k], action_by_place(W).data(), model::kAction, model::kPlace);
+    h5_.write("elig_t" + tokens_[k], action_by_place(e).data(), model::kAction, model::kPlace);
+  }
+  void finish(const double* W_final, const double* e_final) {
+    h5_.write("weights_final", action_by_place(W_final).data(), model::kAction, model::kPlace);
+    h5_.write("elig_final", action_by_place(e_final).data(), model::kAction, model::kPlace);
+    h5_.write("events/t", event_t_.data(), event_t_.size());
+    h5_.write_strings("events/name", event_name_);
+  }
+
+ private:
+  // In the order of TraceSample's blocks in sample(): x, I, psi, D, F, place_input, ytilde, y.
+  static constexpr std::pair<const char*, int> kSeries[] = {
+      {"rates", model::kPlace},       {"currents", model::kPlace}, {"psi", model::kPlace},
+      {"stp_d", model::kPlace},       {"stp_f", model::kPlace},    {"place_input", model::kPlace},
+      {"action_mean", model::kAction}, {"action", model::kAction}};
+  io::H5File& h5_;
+  std::vector<std::string> tokens_;
+  std::vector<double> event_t_;
+  std::vector<std::string> event_name_;
+};
+
 }  // namespace
 
 int cmd_trace(int argc, char** argv) {
@@ -110,7 +178,9 @@ int cmd_trace(int argc, char** argv) {
       ("seed", po::value<unsigned long long>()->default_value(1), "seed of the initial weights and of any decision sampling")
       ("sample-dt", po::value<double>()->default_value(0.01), "sampling interval of the recordings (s)")
       ("snapshot-at", po::value<std::string>(), "comma-separated times for weights_t<t>.csv / elig_t<t>.csv")
-      ("max-output-gb", po::value<double>()->default_value(4.0), "refuse to write more than this many GB of recordings");
+      ("max-output-gb", po::value<double>()->default_value(4.0), "refuse to write more than this many GB of recordings")
+      ("format", po::value<std::string>()->default_value("csv"),
+       "csv (one file per quantity) or hdf5 (one compressed file, trace.h5, with the same numbers)");
   add_output_options(desc, false);
   add_model_options(desc);
   po::variables_map vm;
@@ -119,6 +189,10 @@ int cmd_trace(int argc, char** argv) {
   // ---- everything is validated before anything is written
   if (!vm.count("trajectory")) throw InputError("--trajectory is required (see --help)");
   if (!vm.count("out")) throw InputError("--out is required (see --help)");
+  const std::string format = vm["format"].as<std::string>();
+  if (format != "csv" && format != "hdf5")
+    throw InputError("--format '" + io::shown(format) + "' is not one of csv|hdf5");
+  const bool hdf5 = format == "hdf5";
   const io::ResolvedConfig rc = resolve_model(vm);
   const std::string traj_path = vm["trajectory"].as<std::string>();
   const std::vector<sim::TrajectoryRow> rows = io::read_trajectory(traj_path);
@@ -148,17 +222,19 @@ int cmd_trace(int argc, char** argv) {
       if (!unique.insert(tokens[k]).second) throw InputError("--snapshot-at " + tokens[k] + " is given twice");
     }
   }
-  // What the recordings will take: one row of 745 numbers (~21 bytes each) per sample.
+  // What the recordings will take: one row of 745 numbers per sample (~21 bytes each as text,
+  // at most 8 in HDF5 before compression).
   {
     const double span = rows.back().t - rows.front().t;
     const bool published = rc.params.integrator == model::Integrator::euler && rc.params.euler_scheme == model::EulerScheme::published;
     double samples = std::floor(span / spec.sample_dt) + 1;
     if (published) samples = std::min(samples, double(rows.size()));
-    const double bytes = samples * (6.0 * model::kPlace + 2.0 * model::kAction + 1.0) * 21.0;
+    const double per_number = hdf5 ? 8.0 : 21.0;
+    const double bytes = samples * (6.0 * model::kPlace + 2.0 * model::kAction + 1.0) * per_number;
     const double limit = vm["max-output-gb"].as<double>();
     if (!(limit > 0)) throw InputError("--max-output-gb must be > 0");
     if (bytes > limit * 1e9) {
-      const double dt_needed = span / std::max(1.0, limit * 1e9 / ((6.0 * model::kPlace + 2.0 * model::kAction + 1.0) * 21.0));
+      const double dt_needed = span / std::max(1.0, limit * 1e9 / ((6.0 * model::kPlace + 2.0 * model::kAction + 1.0) * per_number));
       char buf[256];
       std::snprintf(buf, sizeof buf,
                     "the recordings would take about %.1f GB (%.0f samples); raise --sample-dt to at least %.3g s, or "
@@ -177,15 +253,31 @@ int cmd_trace(int argc, char** argv) {
   // ---- run
   spec.stop = &interrupt_flag();
   const auto started = std::chrono::steady_clock::now();
-  CsvSink sink(out, tokens);
-  const sim::TraceResult res = sim::run_trace(net, rows, W0.data(), spec, sink);
+  // One of the two sinks; each removes its .tmp files unless committed (an error, an interrupt).
+  std::unique_ptr<CsvSink> csv;
+  std::unique_ptr<io::H5File> h5;
+  std::unique_ptr<Hdf5Sink> h5sink;
+  sim::TraceSink* sink = nullptr;
+  if (hdf5) {
+    h5 = std::make_unique<io::H5File>(out + "/trace.h5");
+    h5sink = std::make_unique<Hdf5Sink>(*h5, tokens);
+    sink = h5sink.get();
+  } else {
+    csv = std::make_unique<CsvSink>(out, tokens);
+    sink = csv.get();
+  }
+  const sim::TraceResult res = sim::run_trace(net, rows, W0.data(), spec, *sink);
   if (res.interrupted) throw_if_interrupted();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  CsvSink::check_matrix(rows.back().t, "W", res.W_final.data());
-  CsvSink::check_matrix(rows.back().t, "e", res.e_final.data());
-  io::write_matrix(out + "/weights_final.csv", res.W_final.data());
-  io::write_matrix(out + "/elig_final.csv", res.e_final.data());
-  sink.commit();
+  check_matrix(rows.back().t, "W", res.W_final.data());
+  check_matrix(rows.back().t, "e", res.e_final.data());
+  if (hdf5) {
+    h5sink->finish(res.W_final.data(), res.e_final.data());
+  } else {
+    io::write_matrix(out + "/weights_final.csv", res.W_final.data());
+    io::write_matrix(out + "/elig_final.csv", res.e_final.data());
+    csv->commit();
+  }
 
   const double simulated = rows.back().t - rows.front().t;
   io::Json overrides;
@@ -203,10 +295,15 @@ int cmd_trace(int argc, char** argv) {
       .num("reward_wall_seconds", res.reward_wall)
       .num("wall_seconds", wall)
       .num("real_time_factor", wall > 0 ? simulated / wall : 0);
-  std::vector<std::string> files = {"rates.csv", "currents.csv", "psi.csv", "stp_d.csv", "stp_f.csv",
-                                    "place_input.csv", "action_mean.csv", "action.csv", "weights_final.csv",
-                                    "elig_final.csv", "events.csv"};
-  for (const auto& f : sink.snapshot_files()) files.push_back(f);
+  std::vector<std::string> files;
+  if (hdf5) {
+    files = {"trace.h5"};
+  } else {
+    files = {"rates.csv", "currents.csv", "psi.csv", "stp_d.csv", "stp_f.csv",
+             "place_input.csv", "action_mean.csv", "action.csv", "weights_final.csv",
+             "elig_final.csv", "events.csv"};
+    for (const auto& f : csv->snapshot_files()) files.push_back(f);
+  }
   io::Json m;
   m.str("tool", "revreplay")
       .str("command", "trace")
@@ -223,7 +320,14 @@ int cmd_trace(int argc, char** argv) {
       .raw("config", io::params_json(rc.params))
       .raw("run", run.dump())
       .strings("files", files);
-  io::write_text(out + "/manifest.json", m.dump() + "\n");
+  const std::string manifest = m.dump() + "\n";
+  if (hdf5) {
+    h5->attr("manifest", manifest);
+    h5->attr("version", kVersion);
+    h5->attr("git_revision", kGitRevision);
+    h5->commit();
+  }
+  io::write_text(out + "/manifest.json", manifest);
   throw_if_interrupted();  // (a signal during the writing)
   dir->commit();
   std::cerr << "trace: " << rows.size() << " rows, " << simulated << " s simulated in " << wall << " s ("

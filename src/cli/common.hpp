@@ -85,5 +85,6 @@ int cmd_accuracy(int argc, char** argv);
 int cmd_rerun(int argc, char** argv);
 int cmd_replay_analysis(int argc, char** argv);
 int cmd_params(int argc, char** argv);
+int cmd_animate(int argc, char** argv);
 
 }  // namespace revreplay::cli

@@ -24,6 +24,7 @@ const Command kCommands[] = {
     {"replay-analysis", "replay sequences: order, speed, compression, timing", revreplay::cli::cmd_replay_analysis},
     {"rerun", "repeat a run from its manifest.json", revreplay::cli::cmd_rerun},
     {"params", "list the parameters, or print a preset as .ini", revreplay::cli::cmd_params},
+    {"animate", "animate a trial of run --record-activity (MP4/GIF, frame, replay raster)", revreplay::cli::cmd_animate},
 };
 
 int usage(std::ostream& os) {

@@ -13,13 +13,17 @@
 #include <iostream>
 #include <condition_variable>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
 #include "io/csv.hpp"
+#include "io/hdf5.hpp"
 #include "io/integrity.hpp"
 #include "io/manifest.hpp"
 #include "model/errors.hpp"
+#include "model/network.hpp"
+#include "version.hpp"
 
 namespace revreplay::experiment {
 namespace fs = std::filesystem;
@@ -160,7 +164,7 @@ Provenance run_provenance(const RunSpec& spec) {
 
 void remove_stale(const std::string& dir, const std::vector<bool>& done) {
   std::error_code ec;
-  for (const char* sub : {"parts", "trajectories", "weights"}) {
+  for (const char* sub : {"parts", "trajectories", "weights", "activity"}) {
     const fs::path d = fs::path(dir) / sub;
     if (!fs::is_directory(d, ec)) continue;
     for (const auto& e : fs::directory_iterator(d, ec)) {
@@ -177,6 +181,21 @@ void remove_stale(const std::string& dir, const std::vector<bool>& done) {
 }
 
 std::string part_path(const std::string& dir, int k) { return dir + "/parts/" + part_name(k) + ".csv"; }
+
+void write_activity_cells(const std::string& dir, const model::Params& p) {
+  fs::create_directories(dir);
+  const model::Network net(p);
+  std::string text = "cell,x,y\n";
+  for (int j = 0; j < model::kPlace; ++j) {
+    text += std::to_string(j);
+    text += ',';
+    io::append_number(text, net.centre_x(j));
+    text += ',';
+    io::append_number(text, net.centre_y(j));
+    text += '\n';
+  }
+  io::write_text(dir + "/cells.csv", text);
+}
 
 namespace {
 
@@ -212,6 +231,44 @@ class Recorder final : public sim::ExperimentObserver {
     if (spec_.record_weights) weights_.emplace_back(r.trial, std::vector<double>(W, W + model::kSyn));
   }
   bool wants_poses() const override { return spec_.record_trajectory; }
+  double activity_interval() const override { return spec_.record_activity ? spec_.activity_dt : 0.0; }
+  void activity(const sim::ExperimentSpec& e, int trial, const sim::ActivitySample& a) override {
+    if (spec_.activity_format == ActivityFormat::csv) {
+      if (!act_csv_) act_csv_.emplace(act_dir_ + "/" + part_name(e.index) + ".csv", activity_header());
+      std::string& l = act_line_;
+      l = std::to_string(trial);
+      for (double v : {a.t, a.pose.x, a.pose.y, a.pose.theta}) {
+        l += ',';
+        io::append_number(l, v);
+      }
+      l += ',';
+      l += std::to_string(a.reward);
+      for (double v : {a.action_angle, a.action_magnitude}) {
+        l += ',';
+        io::append_number(l, v);
+      }
+      for (int j = 0; j < model::kPlace; ++j) {
+        l += ',';
+        io::append_number(l, a.rates[j]);
+      }
+      act_csv_->line(l);
+    } else {  // the doubles stream into growing datasets; the integers are written at the end
+      if (!act_h5_) {
+        act_h5_ = std::make_unique<io::H5File>(act_dir_ + "/" + part_name(e.index) + ".h5");
+        act_h5_->create_rows("t");
+        act_h5_->create_rows("pose", 3);
+        act_h5_->create_rows("action", 2);
+        act_h5_->create_rows("rates", model::kPlace);
+      }
+      act_trial_.push_back(trial);
+      act_reward_.push_back(a.reward);
+      const double pose[3] = {a.pose.x, a.pose.y, a.pose.theta}, action[2] = {a.action_angle, a.action_magnitude};
+      act_h5_->append_rows("t", &a.t);
+      act_h5_->append_rows("pose", pose);
+      act_h5_->append_rows("action", action);
+      act_h5_->append_rows("rates", a.rates);
+    }
+  }
   void pose(const sim::ExperimentSpec& e, int trial, double t, const body::Pose& q, int reward) override {
     if (reward == 0 && trial == explore_trial_ && ++explore_poses_ == 50) signal_hook(e, trial, "explore");
     if (trial != explore_trial_) explore_trial_ = trial, explore_poses_ = 0;
@@ -230,7 +287,10 @@ class Recorder final : public sim::ExperimentObserver {
   }
   void event(const sim::ExperimentSpec& e, int trial, double t, const std::string& name) override {
     signal_hook(e, trial, name);
-    if (!spec_.record_trajectory) return;
+    if (!spec_.record_trajectory && !spec_.record_activity) return;
+    ev_trial_.push_back(trial);
+    ev_t_.push_back(t);
+    ev_name_.push_back(name);
     events_ += std::to_string(trial);
     events_ += ',';
     events_ += num(t);
@@ -238,7 +298,29 @@ class Recorder final : public sim::ExperimentObserver {
     events_ += name;
     events_ += '\n';
   }
-  void write(const std::string& dir, int k) const {
+  // Where activity goes, and the cells' field centres (set before the experiment runs).
+  void set_activity(const std::string& d, const model::Params& p, int experiment) {
+    act_dir_ = d;
+    experiment_ = experiment;
+    if (!spec_.record_activity || spec_.activity_format != ActivityFormat::hdf5) return;
+    const model::Network net(p);
+    cells_.resize(2 * model::kPlace);
+    for (int j = 0; j < model::kPlace; ++j) {
+      cells_[std::size_t(2 * j)] = net.centre_x(j);
+      cells_[std::size_t(2 * j + 1)] = net.centre_y(j);
+    }
+  }
+  void write(const std::string& dir, int k) {
+    if (spec_.record_activity) {
+      const std::string base = dir + "/activity/" + part_name(k);
+      if (spec_.activity_format == ActivityFormat::csv) {
+        if (!act_csv_) act_csv_.emplace(base + ".csv", activity_header());
+        act_csv_->commit();
+        write_atomic(base + "_events.csv", "trial,t,event\n" + events_);
+      } else {
+        write_activity_h5(base + ".h5");
+      }
+    }
     if (spec_.record_trajectory) {
       write_atomic(dir + "/trajectories/" + part_name(k) + ".csv", "trial,t,x,y,theta,reward\n" + traj_);
       write_atomic(dir + "/trajectories/" + part_name(k) + "_events.csv", "trial,t,event\n" + events_);
@@ -251,12 +333,55 @@ class Recorder final : public sim::ExperimentObserver {
   }
 
  private:
+  static std::string activity_header() {
+    std::string h = "trial,t,x,y,theta,reward,action_angle,action_magnitude";
+    for (int j = 0; j < model::kPlace; ++j) h += ",r" + std::to_string(j);
+    return h;
+  }
+  void write_activity_h5(const std::string& path);
+
   const RunSpec& spec_;
   std::atomic<long>& trials_done_;
+  std::string act_dir_, act_line_;
+  int experiment_ = 0;
+  std::vector<double> cells_;
+  std::optional<io::CsvWriter> act_csv_;  // streamed to exp_<k>.csv.tmp; removed unless committed
+  std::unique_ptr<io::H5File> act_h5_;     // streamed to exp_<k>.h5.tmp; removed unless committed
+  std::vector<std::int32_t> act_trial_, act_reward_;
+  std::vector<std::int32_t> ev_trial_;
+  std::vector<double> ev_t_;
+  std::vector<std::string> ev_name_;
   std::string traj_ = "", events_;
   int explore_trial_ = 0, explore_poses_ = 0;
   std::vector<std::pair<int, std::vector<double>>> weights_;
 };
+
+// /t [T], /trial [T], /pose [T, 3] (x, y, theta), /reward [T], /action [T, 2] (angle,
+// magnitude), /rates [T, 100], /cells [100, 2] (field centres), /events/{trial,t,name}; the
+// run's description (JSON: command line, build, preset, seed, activity_dt, config) as the root
+// attribute "run", and version, git_revision, experiment and activity_dt.
+void Recorder::write_activity_h5(const std::string& path) {
+  if (!act_h5_) {  // no sample at all (an experiment shorter than one interval)
+    act_h5_ = std::make_unique<io::H5File>(path);
+    act_h5_->create_rows("t");
+    act_h5_->create_rows("pose", 3);
+    act_h5_->create_rows("action", 2);
+    act_h5_->create_rows("rates", model::kPlace);
+  }
+  io::H5File& f = *act_h5_;
+  f.write("trial", act_trial_.data(), act_trial_.size());
+  f.write("reward", act_reward_.data(), act_reward_.size());
+  f.write("cells", cells_.data(), model::kPlace, 2);
+  f.write("events/trial", ev_trial_.data(), ev_trial_.size());
+  f.write("events/t", ev_t_.data(), ev_t_.size());
+  f.write_strings("events/name", ev_name_);
+  f.attr("run", spec_.activity_attrs);
+  f.attr("version", kVersion);
+  f.attr("git_revision", kGitRevision);
+  f.attr("/", "activity_dt", spec_.activity_dt);
+  f.attr("/", "experiment", double(experiment_));
+  f.commit();
+}
 
 }  // namespace
 
@@ -291,6 +416,7 @@ ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::a
     fs::create_directories(it.dir + "/parts");
     if (it.record_trajectory) fs::create_directories(it.dir + "/trajectories");
     if (it.record_weights) fs::create_directories(it.dir + "/weights");
+    if (it.record_activity) write_activity_cells(it.dir + "/activity", *it.params);
   }
   std::atomic<std::size_t> next{0};
   std::atomic<long> trials_done{0};
@@ -306,7 +432,12 @@ ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::a
       RunSpec rs;  // what the recorder needs to know
       rs.record_trajectory = it.record_trajectory;
       rs.record_weights = it.record_weights;
+      rs.record_activity = it.record_activity;
+      rs.activity_dt = it.activity_dt;
+      rs.activity_format = it.activity_format;
+      rs.activity_attrs = it.activity_attrs;
       Recorder rec(rs, trials_done);
+      rec.set_activity(it.dir + "/activity", *it.params, it.spec.index);
       try {
         sim::ExperimentResult r = sim::run_experiment(*it.params, it.spec, &rec, &stop);
         if (r.interrupted) break;
@@ -388,6 +519,10 @@ RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop) {
     it.spec.trials = spec.trials;
     it.record_trajectory = spec.record_trajectory;
     it.record_weights = spec.record_weights;
+    it.record_activity = spec.record_activity;
+    it.activity_dt = spec.activity_dt;
+    it.activity_format = spec.activity_format;
+    it.activity_attrs = spec.activity_attrs;
     it.digest = digest;
     items.push_back(it);
   }

@@ -23,6 +23,8 @@
 
 namespace revreplay::experiment {
 
+enum class ActivityFormat { csv, hdf5 };
+
 struct RunSpec {
   model::Params params;
   int experiments = 40;
@@ -33,6 +35,12 @@ struct RunSpec {
   std::string out;                 // directory
   bool record_trajectory = false;  // DIR/trajectories/exp_<k>.csv
   bool record_weights = false;     // DIR/weights/exp_<k>_trial_<n>.csv (n = 0: initial)
+  // DIR/activity/exp_<k>.csv (+ _events.csv) or exp_<k>.h5, and DIR/activity/cells.csv: pose,
+  // place-cell rates and action population vector every activity_dt seconds, every phase.
+  bool record_activity = false;
+  double activity_dt = 0.01;
+  ActivityFormat activity_format = ActivityFormat::csv;
+  std::string activity_attrs;      // JSON stored in every HDF5 activity file (attribute "run")
   bool resume = false;
   bool quiet = false;              // no progress line
   std::string label;               // progress prefix
@@ -59,7 +67,10 @@ struct Item {
   const model::Params* params = nullptr;
   std::string dir;
   sim::ExperimentSpec spec;
-  bool record_trajectory = false, record_weights = false;
+  bool record_trajectory = false, record_weights = false, record_activity = false;
+  double activity_dt = 0.01;
+  ActivityFormat activity_format = ActivityFormat::csv;
+  std::string activity_attrs;
   std::string digest;  // config SHA-256 written at the top of the part
 };
 
@@ -75,6 +86,8 @@ struct ItemsOutcome {
 ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::atomic<bool>& stop, bool quiet,
                        const std::string& label);
 std::string part_path(const std::string& dir, int experiment);
+// DIR/cells.csv: cell,x,y - the place-field centre of every cell (m), for activity files.
+void write_activity_cells(const std::string& dir, const model::Params& p);
 // Reads a finished part: false if absent; InputError (naming file, line, column) if it is not a
 // complete, well-formed part of experiment `experiment` made by the configuration `digest`.
 bool read_part(const std::string& path, int experiment, int trials, const std::string& digest,

@@ -1,6 +1,7 @@
 #include "sim/closed_loop.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -122,6 +123,16 @@ bool PinDetector::add(double t, double dt, double commanded_speed, double moved)
 
 namespace {
 
+// An outside agent's target heading (ExperimentObserver::decide), wrapped into [0, 2pi); the
+// network's when the agent returns NaN.
+double outside_target(ExperimentObserver& obs, const ExperimentSpec& spec, int trial, const DecisionPoint& d, double own) {
+  const double h = obs.decide(spec, trial, d);
+  if (!std::isfinite(h)) return own;
+  double w = std::fmod(h, 2 * std::numbers::pi);
+  if (w < 0) w += 2 * std::numbers::pi;
+  return w;
+}
+
 // ------------------------------------------------------------------------------------------
 // Reference protocol: the published 10 ms loop.
 ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spec, ExperimentObserver* obs,
@@ -140,6 +151,28 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
   const bool sample_mode = p.exploration_y == model::ExplorationY::sample;
   const bool poses = obs && obs->wants_poses();
   std::vector<double> held(kAction, 0.0);
+  // Activity: the state after the iteration (or manoeuvre step) whose robot clock reaches the
+  // next sample time k * interval; at most one sample per iteration.
+  const double act_dt = obs ? obs->activity_interval() : 0.0;
+  long act_k = 1;
+  auto sample = [&](int trial, double now, const body::Pose& q, int reward) {
+    if (!(act_dt > 0) || now < double(act_k) * act_dt - 1e-9) return;
+    ActivitySample a;
+    a.t = now;
+    a.pose = q;
+    a.reward = reward;
+    a.rates = st.x();
+    net.population_vector(st.ytilde(), a.action_angle, a.action_magnitude);
+    obs->activity(spec, trial, a);
+    act_k = std::max(act_k + 1, long(std::floor(now / act_dt + 1e-9)) + 1);
+  };
+  auto step_events = [&](int trial, double now, const integrate::StepEvents& ev) {
+    if (!obs) return;
+    if (ev.reward_on) obs->event(spec, trial, now, "reward_on");
+    if (ev.injection_start) obs->event(spec, trial, now, "replay_injection_start");
+    if (ev.injection_end) obs->event(spec, trial, now, "replay_injection_end");
+    if (ev.reset) obs->event(spec, trial, now, "reset");
+  };
 
   ExperimentResult res;
   double robot_clock = 0;
@@ -173,8 +206,10 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
         do {
           const integrate::StepEvents ev = st.step(q.x, q.y, q.theta, +1);
           if (ev.injection_start) ++rec.replays;
+          step_events(trial, robot_clock, ev);
           robot_clock += rdt;
           if (poses) obs->pose(spec, trial, robot_clock, q, 1);
+          sample(trial, robot_clock, q, 1);
         } while (st.in_reward() && !(stop && stop->load(std::memory_order_relaxed)));
         if (stop && stop->load(std::memory_order_relaxed)) {  // mid-reward: the trial is not finished
           res.interrupted = true;
@@ -210,6 +245,7 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
           robot_clock += h;
           moved(before, h, v);
           if (poses) obs->pose(spec, trial, robot_clock, body->pose(), -1);
+          sample(trial, robot_clock, body->pose(), -1);
         }
         if (stop && stop->load(std::memory_order_relaxed)) {
           res.interrupted = true;
@@ -226,6 +262,8 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
         const Decision d = dm.decide(st.ytilde(), q.theta, double(it) * dt);
         ds.add(d);
         target = d.target;
+        if (obs && obs->wants_decisions())
+          target = outside_target(*obs, spec, trial, {robot_clock, double(it) * dt, q, st.x(), d.target, d.magnitude, d.random_walk}, target);
         if (sample_mode) std::copy(dm.y(), dm.y() + kAction, held.begin());
       }
       body->command(p.speed, heading_command(p, target, q.theta));  // move
@@ -234,6 +272,7 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
       trial_robot += rdt;
       moved(q, rdt, p.speed);
       if (poses) obs->pose(spec, trial, robot_clock, body->pose(), 0);
+      sample(trial, robot_clock, body->pose(), 0);
     }
     rec.time_to_goal = rec.timed_out ? p.timeout : double(it) * dt;
     rec.robot_time = trial_robot;
@@ -338,7 +377,7 @@ class ContinuousLoop {
       : p_(p), spec_(spec), obs_(obs), stop_(stop), net_(p), W0_(initial_weights(p, net_, spec)),
         eng_(net_, W0_.data(), path_), starts_(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), kStreamStarts}),
         drng_(spec.seed, {spec.condition, std::uint64_t(spec.index), kStreamDecisions}), dm_(net_, drng_),
-        body_(make_body(p)), finder_(p, path_), man_(p) {}
+        body_(make_body(p)), finder_(p, path_), man_(p), act_dt_(obs ? obs->activity_interval() : 0.0) {}
 
   ExperimentResult run() {
     for (int trial = 1; trial <= spec_.trials; ++trial) {
@@ -425,6 +464,33 @@ class ContinuousLoop {
     }
   }
 
+  // Activity: sample times k * interval of the experiment clock. The engine is advanced to each
+  // sample time with the same horizon as without recording, so it interpolates inside its steps
+  // and the step sequence (and every result) is unchanged.
+  double act_time() const { return double(act_k_) * act_dt_; }
+  void emit_activity(int trial, int reward) {
+    ActivitySample a;
+    a.t = eng_.t();
+    a.pose = path_.pose_at(a.t);
+    a.reward = reward;
+    const double* yt = eng_.ytilde_now();
+    net_.rate(eng_.state() + net_.layout().I, act_rates_.data());
+    a.rates = act_rates_.data();
+    net_.population_vector(yt, a.action_angle, a.action_magnitude);
+    obs_->activity(spec_, trial, a);
+    ++act_k_;
+  }
+  // advance_engine(target), stopping at the sample times on the way.
+  void advance_recording(int trial, double target, int reward) {
+    if (!(act_dt_ > 0)) return advance_engine(target);
+    while (eng_.t() < target - 1e-12) {
+      const double s = act_time();
+      eng_.advance(std::min(s, target), target);
+      if (stopped()) return;
+      if (eng_.t() >= s - 1e-12 * std::max(1.0, s)) emit_activity(trial, reward);
+    }
+  }
+
   // Returns false if interrupted.
   bool run_trial(int trial) {
     const body::Pose s0 = start_pose(p_, trial, starts_);
@@ -451,7 +517,7 @@ class ContinuousLoop {
       const Located ev = finder_.find(t_, t1);
       const double t_stop = ev.kind == Event::none ? t1 : ev.t;
       const double seg_start = t_;
-      advance_engine(t_stop);
+      advance_recording(trial, t_stop, 0);
       if (stopped()) return false;
       record_poses(trial, t_, t_stop, 0);
       feed_pins(trial, t_, t_stop, [&](double) { return p_.speed; });
@@ -485,6 +551,11 @@ class ContinuousLoop {
       const Decision d = dm_.decide(eng_.ytilde_now(), body_->pose().theta, explore);
       ds.add(d);
       target_ = d.target;
+      if (obs_ && obs_->wants_decisions()) {
+        net_.rate(eng_.state() + net_.layout().I, act_rates_.data());
+        target_ = outside_target(*obs_, spec_, trial, {t_, explore, body_->pose(), act_rates_.data(), d.target, d.magnitude, d.random_walk},
+                                 target_);
+      }
       if (p_.exploration_y == model::ExplorationY::sample) eng_.set_held_y(dm_.y());
       next_decision += p_.decision_interval;
       path_.trim_before(t_);
@@ -512,9 +583,13 @@ class ContinuousLoop {
     path_.push(k);
     eng_.begin_reward();
     if (p_.replay) ++rec.replays;
+    const double t_end = t_on + p_.reward_duration;
     while (eng_.phase() == Phase::goal) {
-      eng_.advance(t_on + p_.reward_duration, t_on + p_.reward_duration);
+      const double s = act_dt_ > 0 ? std::min(act_time(), t_end) : t_end;
+      eng_.advance(s, t_end);
       if (stopped()) return;
+      if (act_dt_ > 0 && eng_.t() >= act_time() - 1e-12 * std::max(1.0, act_time()))
+        emit_activity(trial, eng_.phase() == Phase::goal ? 1 : 0);
     }
     record_poses(trial, t_on, eng_.t(), 1);
     t_ = eng_.t();
@@ -527,7 +602,7 @@ class ContinuousLoop {
     eng_.begin_wall();
     const double t0 = t_, t1 = t_ + man_.turn_until;
     look_ahead(t1, &man_, t0);
-    advance_engine(t1);
+    advance_recording(trial, t1, -1);
     if (stopped()) return;
     if (eng_.phase() == Phase::hold) eng_.end_hold();
     record_poses(trial, t0, t1, -1);
@@ -561,6 +636,9 @@ class ContinuousLoop {
   double t_ = 0;
   double target_ = 0;
   double last_pose_t_ = -1;
+  double act_dt_ = 0;  // activity interval (0: not recording)
+  long act_k_ = 1;     // next sample: act_k_ * act_dt_
+  std::array<double, model::kPlace> act_rates_{};
   ExperimentResult res_;
 };
 

@@ -19,6 +19,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -72,6 +73,27 @@ struct ExperimentSpec {
   const std::vector<double>* initial_weights = nullptr;  // column-major 72 x 100; null: from the seed
 };
 
+// One activity sample (ExperimentObserver::activity): the network as it is at time t.
+struct ActivitySample {
+  double t = 0;                 // experiment clock (robot seconds, continuing across trials)
+  body::Pose pose;
+  int reward = 0;               // 0 exploring, +1 reward period at the goal, -1 wall manoeuvre
+  const double* rates = nullptr;  // (100) place-cell rates x, Hz
+  double action_angle = 0;      // population vector of the noise-free action means y~ (rad, [0, 2pi))
+  double action_magnitude = 0;
+};
+
+// A decision point (ExperimentObserver::decide): what the network chose, and where.
+struct DecisionPoint {
+  double t = 0;              // experiment clock
+  double explore_time = 0;   // the trial's clock (exploration time so far)
+  body::Pose pose;
+  const double* rates = nullptr;  // (100) place-cell rates, Hz
+  double network_target = 0;      // the target heading the network (or its random walk) chose, rad
+  double network_magnitude = 0;   // |population vector of y~|
+  bool random_walk = false;       // the semi-random walk chose it
+};
+
 // Receives what an experiment produces, as it happens (called from the experiment's thread).
 class ExperimentObserver {
  public:
@@ -82,6 +104,23 @@ class ExperimentObserver {
   virtual bool wants_poses() const { return false; }
   virtual void pose(const ExperimentSpec&, int /*trial*/, double /*t*/, const body::Pose&, int /*reward*/) {}
   virtual void event(const ExperimentSpec&, int /*trial*/, double /*t*/, const std::string& /*name*/) {}
+  // Activity samples every activity_interval() seconds of the experiment clock, in every phase,
+  // when it is > 0. The published loop samples the state after the iteration whose robot clock
+  // reaches the sample time, and plain Euler interpolates inside its fixed steps: both give
+  // bit-identical results with and without recording. CVODE returns at every sample time by
+  // interpolation, but its event location then searches shorter intervals, so event times (and
+  // through them the results) move within the solver's tolerance: a recorded CVODE run agrees
+  // with an unrecorded one to about rtol, not to the bit (docs/cli.md, --record-activity).
+  virtual double activity_interval() const { return 0; }
+  // Decisions, when wants_decisions(): called at every decision after the network has chosen
+  // (its random draws are made either way); a finite return value replaces the target heading
+  // (an outside agent steering the robot), NaN keeps the network's. The eligibility follows
+  // the heading actually taken (learn.exploration_y = heading) or the network's sampled y.
+  virtual bool wants_decisions() const { return false; }
+  virtual double decide(const ExperimentSpec&, int /*trial*/, const DecisionPoint&) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  virtual void activity(const ExperimentSpec&, int /*trial*/, const ActivitySample&) {}
 };
 
 struct ExperimentResult {

@@ -2,7 +2,8 @@
 # Install test (ctest: Install.FromACopyWithTheSourceRemoved). Copies the source tree, builds it
 # with REVREPLAY_NATIVE=ON (-march=native), installs it to a prefix and deletes the copy and its
 # build; then, from a directory with nothing of revreplay in it, runs every command from the
-# installed copy, the main job (the installed scripts/main.sh), and a CMake project that links
+# installed copy, the Python module (equal to the CLI), the main job (the installed
+# scripts/main.sh), and a CMake project that links
 # revreplay::core; and checks that the native build's results are byte-identical to those of
 # the portable build under test (BUILD_BIN).
 #   usage: install_test.sh SOURCE_DIR BUILD_BIN
@@ -20,7 +21,7 @@ mkdir -p "$work/src"
 say "building (native) and installing to $work/prefix"
 cmake -S "$work/src" -B "$work/build" -DCMAKE_BUILD_TYPE=Release -DREVREPLAY_NATIVE=ON -DBUILD_TESTING=OFF \
   -DREVREPLAY_BENCH=OFF >/dev/null
-cmake --build "$work/build" -j "$(nproc)" --target revreplay >/dev/null
+cmake --build "$work/build" -j "$(nproc)" >/dev/null
 cmake --install "$work/build" --prefix "$work/prefix" >/dev/null
 rm -rf "$work/src" "$work/build"
 P=$work/prefix B=$P/bin/revreplay D=$P/share/revreplay
@@ -28,7 +29,7 @@ mkdir -p "$work/run" && cd "$work/run"
 
 say "every command from the installed copy"
 "$B" --version
-"$B" params --preset paper >/dev/null
+"$B" params --ini --preset paper >/dev/null
 "$B" run --experiments 3 --trials 4 --body kinematic --integrator euler --seed 4 --quiet --out native_run
 "$portable" run --experiments 3 --trials 4 --body kinematic --integrator euler --seed 4 --quiet --out portable_run
 "$B" run --experiments 2 --trials 2 --seed 4 --quiet --set trial.timeout=40 --out native_ode
@@ -62,6 +63,17 @@ cmp native_ode/trials.csv portable_ode/trials.csv
 for f in rates.csv currents.csv psi.csv stp_d.csv stp_f.csv action.csv weights_final.csv elig_final.csv events.csv; do
   cmp "native_trace/$f" "portable_trace/$f"
 done
+
+say "the Python module from the installed copy"
+pyd=$(ls -d "$P"/lib/python3.*/dist-packages)
+PYTHONPATH=$pyd /usr/bin/python3 - "$work/run/native_run/trials.csv" "$P" <<'PY'
+import sys, pandas as pd, revreplay
+assert revreplay.__file__.startswith(sys.argv[2]), revreplay.__file__
+df = revreplay.run(experiments=3, trials=4, body="kinematic", integrator="euler", seed=4)
+ref = pd.read_csv(sys.argv[1], float_precision="round_trip").astype(df.dtypes.to_dict())
+pd.testing.assert_frame_equal(df, ref, check_exact=True)
+print("python module from", revreplay.__file__, "==", sys.argv[1])
+PY
 
 say "the main job from the installed copy"
 OUT=$work/run/main bash "$D/scripts/main.sh" >/dev/null 2>&1
