@@ -109,6 +109,10 @@ def read_config(run):
         "goal_y": num("goal.y"),
         "goal_half": num("goal.half_width"),
         "timeout": num("trial.timeout"),
+        "reversal": cfg.get("task.kind") == "reversal",
+        "moved_x": num("goal.moved_x", required=False),
+        "moved_y": num("goal.moved_y", required=False),
+        "move_after": num("goal.move_after_trial", required=False),
         "rate_max": num("place.rate_max", required=False),
         "spacing": num("place.grid_spacing", required=False),
     }
@@ -783,6 +787,8 @@ def main(argv):
         if cfg is None:
             cfg = read_config(args.run)
         tr = Trial(d, args.experiment, args.trial)
+        if cfg["reversal"] and cfg["move_after"] is not None and args.trial > cfg["move_after"]:
+            cfg = dict(cfg, goal_x=cfg["moved_x"], goal_y=cfg["moved_y"])  # the reversal task's moved goal
         if args.out:
             animate(tr, cfg, args)
         elif args.raster:

@@ -96,11 +96,20 @@ def last10(t):
     return per, sd
 
 
-def summarise(times, meta):
+def config_of(man, c):
+    """The resolved parameters of condition c, from the sweep's manifest (never from constants)."""
+    try:
+        return man["conditions"][c]["config"]
+    except KeyError:
+        raise SystemExit("figures.py: the manifest has no config for condition %r (made by an older revreplay?)" % c)
+
+
+def summarise(times, meta, man):
     out = {}
     for c, t in times.items():
         per, sd = last10(t)
-        stuck = int(((t[:, -min(10, t.shape[1]):] >= 120.0 - 1e-9).sum(1) >= 8).sum())
+        timeout = float(config_of(man, c)["trial.timeout"])
+        stuck = int(((t[:, -min(10, t.shape[1]):] >= timeout - 1e-9).sum(1) >= 8).sum())
         out[c] = {"label": label(meta[c]), "preset": meta[c]["preset"], "experiments": int(t.shape[0]),
                   "trials": int(t.shape[1]), "last10_mean": float(per.mean()), "last10_median": float(np.median(per)),
                   "last10_sd": float(sd), "stuck": stuck, "trial1_mean": float(t[:, 0].mean()),
@@ -134,9 +143,12 @@ def sweep_figures(d):
     times, meta = read_trials(os.path.join(d, "trials_all.csv"))
     fd = os.path.join(d, "figures")
     presets = sorted({meta[c]["preset"] for c in times})
-    result = {"name": name, "sweep": d, "conditions": summarise(times, meta), "wall_seconds": man.get("run", {}).get("wall_seconds")}
+    result = {"name": name, "sweep": d, "conditions": summarise(times, meta, man), "wall_seconds": man.get("run", {}).get("wall_seconds")}
     for preset in presets:
         conds = [c for c in times if meta[c]["preset"] == preset]
+        if config_of(man, conds[0]).get("task.kind") == "reversal":
+            result.setdefault("reversal", {})[preset] = reversal(times, meta, man, conds, preset, fd, name)
+            continue
         if name == "fig5_grid":
             fig5(times, meta, conds, preset, fd)
             continue
@@ -181,6 +193,64 @@ def sweep_figures(d):
     return result
 
 
+def reversal(times, meta, man, conds, preset, fd, name):
+    """Reversal learning: median and quartiles of time to goal per trial, the move marked;
+    per-trial paired Wilcoxon tests (replay against no replay, for each learning case) and the
+    relearning summaries (trials just before and after the move, the last 10)."""
+    cfg = config_of(man, conds[0])
+    move = int(cfg["goal.move_after_trial"])
+    timeout = float(cfg["trial.timeout"])
+    fig, ax = plt.subplots(figsize=(7.2, 4.2))
+    for c in conds:
+        t = times[c]
+        q1, med, q3 = np.percentile(t, [25, 50, 75], axis=0)
+        x = np.arange(1, t.shape[1] + 1)
+        line, = ax.plot(x, med, lw=2, label=label(meta[c]))
+        ax.fill_between(x, q1, q3, color=line.get_color(), alpha=0.15)
+    ax.axvline(move + 0.5, color="k", ls="--", lw=1)
+    ax.text(move + 0.7, ax.get_ylim()[1] * 0.95, "goal moves to (%s, %s)" % (cfg["goal.moved_x"], cfg["goal.moved_y"]),
+            va="top", fontsize=8)
+    ax.axhline(timeout, color="grey", ls=":", lw=1)
+    ax.set_xlabel("trial")
+    ax.set_ylabel("time to goal (s): median, quartiles")
+    ax.set_title("%s (%s preset): goal (%s, %s) until trial %d" % (name, preset, cfg["goal.x"], cfg["goal.y"], move))
+    ax.legend(fontsize=8)
+    save(fig, fd, "%s_%s" % (name, preset))
+    out = {"move_after_trial": move, "timeout": timeout, "conditions": {}, "tests": {}}
+    n_after = min(5, next(iter(times.values())).shape[1] - move)
+    for c in conds:
+        t = times[c]
+        out["conditions"][c] = {
+            "label": label(meta[c]),
+            "before_mean": float(t[:, max(0, move - 5):move].mean()),
+            "after_mean": float(t[:, move:move + n_after].mean()),
+            "first_after_timeouts": int((t[:, move] >= timeout - 1e-9).sum()),
+            "last10_mean": float(last10(t)[0].mean()),
+            "experiments": int(t.shape[0]),
+        }
+    for c in conds:  # replay condition c against its no-replay twin
+        if not c.endswith("_replay") or c.endswith("_no_replay"):
+            continue
+        twin = c[: -len("_replay")] + "_no_replay"
+        if twin not in times or times[twin].shape != times[c].shape:
+            continue
+        ta, tb = times[c], times[twin]
+        ps = wilcoxon_per_trial(ta, tb)
+        after = lambda t: t[:, move:move + n_after].mean(1)  # noqa: E731
+        try:
+            p_after = float(stats.wilcoxon(after(ta), after(tb)).pvalue)
+        except ValueError:
+            p_after = 1.0
+        out["tests"][c] = {"against": twin, "p_per_trial": ps,
+                           "significant_trials": [i + 1 for i, p in enumerate(ps) if p < 0.05],
+                           "after_ratio": float(after(ta).mean() / after(tb).mean()), "p_after": p_after}
+        with open(os.path.join(fd, "wilcoxon_%s_%s.csv" % (name, c)), "w") as f:
+            f.write("trial,replay_median_s,no_replay_median_s,p\n")
+            for i, p in enumerate(ps):
+                f.write("%d,%.4g,%.4g,%.4g\n" % (i + 1, np.median(ta[:, i]), np.median(tb[:, i]), p))
+    return out
+
+
 def fig5(times, meta, conds, preset, fd):
     taus = sorted({meta[c]["learn.tau_e"] for c in conds}, key=float)
     etas = sorted({meta[c]["learn.eta"] for c in conds}, key=float)
@@ -213,7 +283,7 @@ def popvec(W):
     return wx, wy
 
 
-def quiver(ax, W, title, goal=(0.0, 0.7), path=None):
+def quiver(ax, W, title, goal, path=None):
     c = np.arange(10)
     X = np.tile(-0.9 + 0.2 * c, 10)
     Y = np.repeat(0.9 - 0.2 * c, 10)
@@ -233,13 +303,20 @@ def quiver(ax, W, title, goal=(0.0, 0.7), path=None):
     plt.colorbar(q, ax=ax, fraction=0.046, label="|population weight vector|")
 
 
+def goal_of(d):
+    """(x, y) of the goal from DIR/manifest.json's config."""
+    cfg = json.load(open(os.path.join(d, "manifest.json")))["config"]
+    return (float(cfg["goal.x"]), float(cfg["goal.y"]))
+
+
 def weights_figure(d):
+    goal = goal_of(d)
     wd = os.path.join(d, "weights")
     files = sorted(f for f in os.listdir(wd) if f.startswith("exp_00000_trial_"))
     first, last = files[0], files[-1]
     fig, axs = plt.subplots(1, 2, figsize=(11, 4.8))
-    quiver(axs[0], np.loadtxt(os.path.join(wd, first), delimiter=","), "start of trial 1")
-    quiver(axs[1], np.loadtxt(os.path.join(wd, last), delimiter=","), "end of trial %d" % int(last[-6:-4]))
+    quiver(axs[0], np.loadtxt(os.path.join(wd, first), delimiter=","), "start of trial 1", goal)
+    quiver(axs[1], np.loadtxt(os.path.join(wd, last), delimiter=","), "end of trial %d" % int(last[-6:-4]), goal)
     save(fig, os.path.join(d, "figures"), "weight_vectors")
 
 
@@ -250,7 +327,7 @@ def fig4(d):
     fig, axs = plt.subplots(1, 2, figsize=(11, 4.8))
     for ax, sub, title in ((axs[0], "no_replay", "A: non-replay"), (axs[1], "replay", "B: replay")):
         W = np.loadtxt(os.path.join(d, sub, "weights_final.csv"), delimiter=",")
-        quiver(ax, W - w0, title + " (weight change)", path=path[:, 1:3])
+        quiver(ax, W - w0, title + " (weight change)", goal_of(os.path.join(d, sub)), path=path[:, 1:3])
     fig.suptitle("Fig. 4: population weight vectors of one reward retrieval, τe = 1 s, η = 0.1")
     save(fig, os.path.join(d, "figures"), "fig4_weight_change")
 
@@ -269,6 +346,11 @@ if __name__ == "__main__":
             r = sweep_figures(a)
             for c, s in r["conditions"].items():
                 print("%-60s last10 mean %6.2f s  median %6.2f s  stuck %d" % (c, s["last10_mean"], s["last10_median"], s["stuck"]))
+            for preset, rv in r.get("reversal", {}).items():
+                for c, t in rv["tests"].items():
+                    print("%s: %s vs %s after the move (trials %d-%d): ratio %.2f, p = %.3g; significant trials %s" % (
+                        preset, c, t["against"], rv["move_after_trial"] + 1, rv["move_after_trial"] + 5,
+                        t["after_ratio"], t["p_after"], t["significant_trials"]))
             for preset, t in r.get("tests", {}).items():
                 print("%s: replay/no-replay last-10 ratio %.2f, p = %.3g, significant trials %s" % (
                     preset, t["ratio_last10"], t["p_last10"], t["significant_trials"]))

@@ -4,7 +4,7 @@
 usage: report.py SWEEPS_DIR [VALIDATION_DIR]   (e.g. out/sweeps out/validation)
 
 Every number in the report is computed here from the sweep directories; figures are copied to
-docs/figures/. Published values are those of the paper's text (shared/MODEL_NOTES.md §4).
+docs/figures/. Published values are those of the paper's text (docs/model.md §N4).
 """
 import csv
 import json
@@ -35,6 +35,8 @@ def load(d):
     meta = {}
     for r in rows:
         meta.setdefault(r["condition"], r)
+    for c in arr:
+        TIMEOUTS[c] = float(m["conditions"][c]["config"]["trial.timeout"])
     return s, m, arr, meta
 
 
@@ -66,9 +68,12 @@ def last10(t):
     return t[:, -n:].mean(1)
 
 
-def stuck(t):
+TIMEOUTS = {}  # condition -> trial.timeout, from the sweeps' manifests (load)
+
+
+def stuck(t, c):
     n = min(10, t.shape[1])
-    return int(((t[:, -n:] >= 120 - 1e-9).sum(1) >= 8).sum())
+    return int(((t[:, -n:] >= TIMEOUTS[c] - 1e-9).sum(1) >= 8).sum())
 
 
 def cmp_row(arr, a, b):
@@ -77,7 +82,7 @@ def cmp_row(arr, a, b):
         p = stats.wilcoxon(la, lb).pvalue if la.shape == lb.shape else stats.mannwhitneyu(la, lb).pvalue
     except ValueError:
         p = 1.0
-    return la.mean(), np.median(la), stuck(arr[a]), lb.mean(), np.median(lb), stuck(arr[b]), la.mean() / lb.mean(), p
+    return la.mean(), np.median(la), stuck(arr[a], a), lb.mean(), np.median(lb), stuck(arr[b], b), la.mean() / lb.mean(), p
 
 
 def main(sweeps, validation):
@@ -91,8 +96,8 @@ def main(sweeps, validation):
       "Times to goal are in each protocol's clock: network iterations × 0.01 s (reference), robot seconds of "
       "exploration (paper); both at 0.2 m/s. The floor for any policy is 4.7 s (a straight path from a random "
       "start). Replay/no-replay ratios do not depend on the clock.\n" % (os.path.relpath(sweeps, ROOT), os.path.relpath(validation, ROOT) if validation else ""))
-    w("Stuck experiments: those that time out (120 s) in at least 8 of their last 10 trials "
-      "(MODEL_NOTES §8); medians are given beside means because one stuck experiment moves a mean by seconds.\n")
+    w("Stuck experiments: those that time out (at `trial.timeout`, 120 s in both presets) in at least 8 of their last 10 trials "
+      "(docs/model.md §N8.7); medians are given beside means because one stuck experiment moves a mean by seconds.\n")
     walls = []
     claims = []
 
@@ -131,7 +136,7 @@ def main(sweeps, validation):
             target = last10(t).mean()
             k = next((i + 1 for i in range(len(mc)) if all(v <= 1.25 * target for v in mc[i:])), len(mc))
             sd = t.std(0, ddof=1)
-            w("| %s | %.1f s | %d | %.2f s (%.2f) | %.1f / %.1f s | %d |" % (preset, mc[0], k, target, np.median(last10(t)), sd[:10].mean(), sd[10:].mean(), stuck(t)))
+            w("| %s | %.1f s | %d | %.2f s (%.2f) | %.1f / %.1f s | %d |" % (preset, mc[0], k, target, np.median(last10(t)), sd[:10].mean(), sd[10:].mean(), stuck(t, c)))
             claims.append((preset, "Without replay (τe = 1 s, η = 0.01) the time to goal approaches its asymptote after about 5 trials", k <= 8,
                            "within 25 %% of the asymptote from trial %d" % k))
         w(fig(d, "fig2_nonreplay_reference", "Fig. 2A (reference preset): time to goal, mean and s.d. over 20 experiments"))
@@ -271,7 +276,7 @@ def main(sweeps, validation):
         walls.append(("clock", wall(m)))
         w("## The two clocks: robot time per network iteration (reference preset, τe = 1 s, η = 0.01, 40 × 30)\n")
         w("The published times count 0.01 s per network iteration while the robot moved in Gazebo's time "
-          "(MODEL_NOTES §8). `protocol.robot_time_per_iteration` sets how far the robot moves per iteration.\n")
+          "(docs/model.md §N8.8). `protocol.robot_time_per_iteration` sets how far the robot moves per iteration.\n")
         w("| robot s per iteration | replay: trial 1, last-10 mean | non-replay: trial 1, last-10 mean | ratio |\n|---|---|---|---|")
         best = None
         for rt in sorted({meta[c]["protocol.robot_time_per_iteration"] for c in arr}, key=float):
@@ -288,6 +293,44 @@ def main(sweeps, validation):
             w("\nThe value that brings the absolute times closest to the published ones (trial 1 ≈ 25–30 s, "
               "non-replay last-10 ≈ 6.2 s) is **%s s of robot time per iteration**, i.e. the published loop ran "
               "at about %.1f× slower than its nominal 10 ms.\n" % (best[1], float(best[1]) / 0.01))
+
+    # ---- reversal learning (a new experiment)
+    d = os.path.join(sweeps, "reversal")
+    if os.path.exists(os.path.join(d, "stats.json")):
+        s, m, arr, meta = load(d)
+        walls.append(("reversal", wall(m)))
+        rv = s["reversal"]["reference"]
+        move = rv["move_after_trial"]
+        cfg = m["conditions"][next(iter(arr))]["config"]
+        n = next(iter(arr.values())).shape
+        w("## Reversal learning: the goal moves (new; the paper has no such experiment)\n")
+        w("`experiments/reversal.ini`: reference preset, fast engine, %d paired experiments × %d trials; the goal "
+          "square is at (%s, %s) for trials 1–%d and at (%s, %s) from trial %d on (`task.kind = reversal`). "
+          "Replay against no replay for the paper's best case (τe = 0.04 s, η = 1) and for τe = 1 s, η = 0.01. "
+          "Means over experiments; 'after' = the 5 trials after the move; the first trial after the move "
+          "counts the experiments that time out.\n" % (n[0], n[1], cfg["goal.x"], cfg["goal.y"], move,
+                                                       cfg["goal.moved_x"], cfg["goal.moved_y"], move + 1))
+        w("| condition | trials %d–%d | trials %d–%d (after) | timeouts in trial %d | last 10 | stuck |\n|---|---|---|---|---|---|"
+          % (max(1, move - 4), move, move + 1, move + 5, move + 1))
+        for c, r in rv["conditions"].items():
+            w("| %s | %.1f s | %.1f s | %d of %d | %.1f s | %d |" % (r["label"], r["before_mean"], r["after_mean"],
+                                                              r["first_after_timeouts"], r["experiments"], r["last10_mean"],
+                                                              stuck(arr[c], c)))
+        w("")
+        for c, t in rv["tests"].items():
+            late = [k for k in t["significant_trials"] if k > move]
+            early = [k for k in t["significant_trials"] if k <= move]
+            w("- %s against %s: after the move replay/no-replay = %.2f (Wilcoxon on the per-experiment means of "
+              "trials %d–%d, p = %.3g); per-trial Wilcoxon p < 0.05 (uncorrected) in trials %s before and %s after the move."
+              % (meta[c]["condition"].split("__")[-1], t["against"].split("__")[-1], t["after_ratio"], move + 1, move + 5,
+                 t["p_after"], early or "none", late or "none"))
+        w(fig(d, "reversal_reference", "Reversal: median and quartiles of time to goal per trial; the dashed line is the move"))
+        w("Reading: a network that has learnt the first goal well (replay at τe = 0.04 s, η = 1, or either model "
+          "at τe = 1 s) first perseverates (the timeouts in the first trial after the move) and "
+          "relearns within a few trials; the network that learnt least (no replay at τe = 0.04 s, η = 1) is "
+          "barely disturbed. Whether reverse replay speeds up *relearning* is answered by the 'after' "
+          "comparisons above. The order-vs-content question (forward or shuffled replay) needs the pluggable "
+          "replay mechanisms, which are not built yet.\n")
 
     # ---- claims
     w("## Which of the paper's claims hold\n")

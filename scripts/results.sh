@@ -10,7 +10,7 @@ scripts/setup.sh
 S=out/sweeps V=out/validation B=build/revreplay
 M=--force; [ "${RESUME:-0}" = 1 ] && M=--resume
 mkdir -p $S $V
-for s in fig5_grid fig2_nonreplay fig3_tau004 fig3_tau02 fig6_best reported_tau1 clock; do
+for s in fig5_grid fig2_nonreplay fig3_tau004 fig3_tau02 fig6_best reported_tau1 clock reversal; do
   $B sweep --config experiments/$s.ini --out $S/$s $M --quiet
   /usr/bin/python3 experiments/figures.py $S/$s > /dev/null
 done

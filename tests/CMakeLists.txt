@@ -55,3 +55,8 @@ if(TARGET revreplay_python)
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/examples/replay_vs_no_replay.py --experiments 2 --trials 4 --out ${CMAKE_CURRENT_BINARY_DIR}/example_out)
   set_tests_properties(Python.ExampleRuns PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MPLBACKEND=Agg" TIMEOUT 600)
 endif()
+
+# Every #include "room/..." in src/ and python/src/ is allowed by the table in
+# docs/architecture.md (who may include whom); violations are named file:line.
+add_test(NAME Layering.IncludesFollowTheRooms
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/release/layering_test.sh ${PROJECT_SOURCE_DIR})

@@ -22,10 +22,10 @@
 #include <thread>
 #include <vector>
 
+#include "common/errors.hpp"
 #include "io/config.hpp"
 #include "io/csv.hpp"
 #include "io/manifest.hpp"
-#include "model/errors.hpp"
 #include "model/network.hpp"
 #include "model/params.hpp"
 #include "sim/closed_loop.hpp"

@@ -12,7 +12,7 @@
 
 #include "body/arena.hpp"
 #include "body/body.hpp"
-#include "model/errors.hpp"
+#include "common/errors.hpp"
 
 namespace revreplay::body {
 namespace {

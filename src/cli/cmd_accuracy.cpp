@@ -4,10 +4,10 @@
 #include <iostream>
 
 #include "cli/common.hpp"
+#include "common/errors.hpp"
 #include "experiment/accuracy.hpp"
 #include "io/csv.hpp"
 #include "io/manifest.hpp"
-#include "model/errors.hpp"
 
 namespace revreplay::cli {
 

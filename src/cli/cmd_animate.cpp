@@ -19,7 +19,7 @@
 #include <sstream>
 
 #include "cli/common.hpp"
-#include "model/errors.hpp"
+#include "common/errors.hpp"
 
 namespace revreplay::cli {
 namespace {

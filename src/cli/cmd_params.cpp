@@ -3,7 +3,7 @@
 #include <iostream>
 
 #include "cli/common.hpp"
-#include "model/errors.hpp"
+#include "common/errors.hpp"
 #include "model/params.hpp"
 
 namespace revreplay::cli {

@@ -10,9 +10,9 @@
 #include <set>
 
 #include "cli/common.hpp"
+#include "common/errors.hpp"
 #include "io/config.hpp"
 #include "io/integrity.hpp"
-#include "model/errors.hpp"
 
 namespace revreplay::cli {
 namespace {

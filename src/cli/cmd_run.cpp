@@ -4,9 +4,9 @@
 #include <iostream>
 
 #include "cli/common.hpp"
+#include "common/errors.hpp"
 #include "experiment/runner.hpp"
 #include "io/manifest.hpp"
-#include "model/errors.hpp"
 
 namespace revreplay::cli {
 namespace {

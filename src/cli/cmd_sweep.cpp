@@ -5,12 +5,12 @@
 #include <iostream>
 
 #include "cli/common.hpp"
+#include "common/errors.hpp"
 #include "experiment/runner.hpp"
 #include "experiment/sweep.hpp"
 #include "io/config.hpp"
 #include "io/integrity.hpp"
 #include "io/manifest.hpp"
-#include "model/errors.hpp"
 
 namespace revreplay::cli {
 namespace {

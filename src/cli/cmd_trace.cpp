@@ -9,10 +9,10 @@
 #include <utility>
 
 #include "cli/common.hpp"
+#include "common/errors.hpp"
 #include "io/csv.hpp"
 #include "io/hdf5.hpp"
 #include "io/manifest.hpp"
-#include "model/errors.hpp"
 #include "sim/trace.hpp"
 #include "version.hpp"
 

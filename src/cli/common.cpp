@@ -10,9 +10,9 @@
 #include <filesystem>
 #include <iostream>
 
+#include "common/errors.hpp"
 #include "experiment/runner.hpp"
 #include "io/integrity.hpp"
-#include "model/errors.hpp"
 
 namespace revreplay::cli {
 namespace {

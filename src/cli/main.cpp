@@ -8,7 +8,7 @@
 #include <iostream>
 
 #include "cli/common.hpp"
-#include "model/errors.hpp"
+#include "common/errors.hpp"
 #include "version.hpp"
 
 namespace {

@@ -8,9 +8,9 @@
 #include <cstdio>
 #include <limits>
 
+#include "common/errors.hpp"
 #include "io/config.hpp"
 #include "io/csv.hpp"
-#include "model/errors.hpp"
 #include "model/network.hpp"
 #include "sim/pose_source.hpp"
 
@@ -140,170 +140,212 @@ int time_index(const std::vector<double>& times, double t) {
 
 }  // namespace
 
-AccuracyResult run_accuracy(const model::Params& base, const std::vector<sim::TrajectoryRow>& rows,
-                            const AccuracySpec& spec, bool progress) {
-  AccuracyResult res;
-  res.dts = spec.dts;
-  res.rtols = spec.rtols;
-  const double t0 = rows.front().t, t_end = rows.back().t;
-  // Comparison times on the grid of the coarsest dt (every run samples there).
-  const double g = *std::max_element(spec.dts.begin(), spec.dts.end());
-  for (double dt : spec.dts) {
+namespace {
+
+// The grid of the comparison times: the coarsest dt (every run samples there), which every
+// other dt must divide.
+double comparison_grid(const std::vector<double>& dts) {
+  const double g = *std::max_element(dts.begin(), dts.end());
+  for (double dt : dts) {
     const double r = g / dt;
     if (std::fabs(r - std::round(r)) > 1e-6 * r)
       throw InputError("--dts: every step must divide the largest (" + std::to_string(g) + " s), so that all runs sample the comparison times; " +
                        std::to_string(dt) + " does not");
   }
-  const sim::TrajectoryPath tpath = sim::trajectory_path(base, rows);
-  std::vector<std::pair<double, double>> periods;
-  choose_times(rows, tpath.jumps, g, res, periods);
-  const model::Network base_net(base);
-  const std::vector<double> W0 = sim::random_weights(base_net, spec.seed);
-  const sim::HermitePath& path = tpath.path;
+  return g;
+}
 
-  auto run = [&](const std::vector<std::string>& overrides, const std::vector<sim::TrajectoryRow>& rr, long& steps,
-                 long& evals, double& wall) {
-    model::Params p = base;
-    for (const auto& o : overrides) io::apply_override(p, o, "accuracy");
-    const model::Network net(p);
-    Capture cap(res.times);
-    sim::TraceSpec ts2;
-    ts2.sample_dt = g;
-    ts2.snapshot_times = res.times;
-    ts2.seed = spec.seed;
-    ts2.stop = spec.stop;
-    const auto c0 = std::chrono::steady_clock::now();
-    const sim::TraceResult tr = sim::run_trace(net, rr, W0.data(), ts2, cap);
-    wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
-    steps = tr.stats.steps;
-    evals = tr.stats.rhs_evals;
-    if (tr.interrupted) throw Interrupted(SIGINT);
-    for (std::size_t k = 0; k < res.times.size(); ++k)
-      if (!cap.got[k]) throw NumericalError("accuracy: no sample at t = " + std::to_string(res.times[k]));
-    return cap.at;
-  };
-  // The rows the published stepper sees at step dt: the pose interpolant on the dt grid, each
-  // row's reward. A goal visit keeps reward +1 until the stepper's own reset (its counter t_r
-  // is accumulated by adding dt, so at some dt it passes reward.goal_duration one row late), as
-  // the published loop keeps the robot at the goal until then; otherwise the stepper would see
-  // the visit end before its reset and skip the reset.
-  auto resampled = [&](double dt) {
-    std::vector<sim::TrajectoryRow> out;
-    std::size_t k = 0;
-    const long n = std::lround((t_end - t0) / dt);
-    long reward_rows = 0;
-    for (double tr = 0; tr <= base.reward_duration; tr += dt) ++reward_rows;
-    long keep = 0;  // rows of the current goal visit still to be marked +1
-    for (long i = 0; i <= n; ++i) {
-      const double t = t0 + double(i) * dt;
-      const std::size_t k_prev = k;
-      while (k + 1 < rows.size() && rows[k + 1].t <= t + 1e-9) ++k;
-      const body::Pose q = path.pose_at(t);
-      int reward = rows[k].reward;
-      const bool onset = reward > 0 && (i == 0 || out.back().reward <= 0) && (k != k_prev || i == 0);
-      if (onset) keep = reward_rows;
-      if (keep > 0) {
-        reward = 1;
-        --keep;
-      }
-      out.push_back({t, q.x, q.y, q.theta, reward});
+// The rows the published stepper sees at step dt: the pose interpolant on the dt grid, each
+// row's reward. A goal visit keeps reward +1 until the stepper's own reset (its counter t_r
+// is accumulated by adding dt, so at some dt it passes reward.goal_duration one row late), as
+// the published loop keeps the robot at the goal until then; otherwise the stepper would see
+// the visit end before its reset and skip the reset.
+std::vector<sim::TrajectoryRow> resampled(const std::vector<sim::TrajectoryRow>& rows, const sim::HermitePath& path,
+                                          double reward_duration, double dt) {
+  const double t0 = rows.front().t, t_end = rows.back().t;
+  std::vector<sim::TrajectoryRow> out;
+  std::size_t k = 0;
+  const long n = std::lround((t_end - t0) / dt);
+  long reward_rows = 0;
+  for (double tr = 0; tr <= reward_duration; tr += dt) ++reward_rows;
+  long keep = 0;  // rows of the current goal visit still to be marked +1
+  for (long i = 0; i <= n; ++i) {
+    const double t = t0 + double(i) * dt;
+    const std::size_t k_prev = k;
+    while (k + 1 < rows.size() && rows[k + 1].t <= t + 1e-9) ++k;
+    const body::Pose q = path.pose_at(t);
+    int reward = rows[k].reward;
+    const bool onset = reward > 0 && (i == 0 || out.back().reward <= 0) && (k != k_prev || i == 0);
+    if (onset) keep = reward_rows;
+    if (keep > 0) {
+      reward = 1;
+      --keep;
     }
-    return out;
-  };
-  auto say = [&](const char* what, double v) {
-    if (progress) std::fprintf(stderr, "accuracy: %s %g\n", what, v);
-  };
-  auto fill = [&](AccuracyRow& row, const std::vector<State>& a, const std::vector<State>& ref) {
-    // Block error: the largest distance over the comparison times, relative to the block's
-    // largest reference norm over those times (a block that is ~0 at one time, like I after a
-    // replay, then does not inflate the error).
-    for (int b = 0; b < 7; ++b) {
-      double num = 0, den = 0;
-      for (std::size_t k = 0; k < a.size(); ++k) {
-        double d2 = 0, r2 = 0;
-        for (std::size_t i = 0; i < a[k].b[b].size(); ++i) {
-          d2 += (a[k].b[b][i] - ref[k].b[b][i]) * (a[k].b[b][i] - ref[k].b[b][i]);
-          r2 += ref[k].b[b][i] * ref[k].b[b][i];
-        }
-        num = std::max(num, std::sqrt(d2));
-        den = std::max(den, std::sqrt(r2));
-      }
-      row.err[b] = den > 0 ? num / den : num;
-    }
-    // The weight change of each reward period: W(t_on + 1.9) - W(t_on - 0.1); the largest error.
-    row.err_dW = 0;
-    for (const auto& [ta, tb] : periods) {
-      const int k0 = time_index(res.times, ta), k1 = time_index(res.times, tb);
-      if (k0 < 0 || k1 < 0 || k1 <= k0) continue;
-      std::vector<double> da(kSyn), dr(kSyn);
-      for (int n = 0; n < kSyn; ++n) {
-        da[n] = a[std::size_t(k1)].b[6][n] - a[std::size_t(k0)].b[6][n];
-        dr[n] = ref[std::size_t(k1)].b[6][n] - ref[std::size_t(k0)].b[6][n];
-      }
-      row.err_dW = std::max(row.err_dW, rel(da, dr));
-    }
-  };
+    out.push_back({t, q.x, q.y, q.theta, reward});
+  }
+  return out;
+}
 
-  auto num = [](double v) {
-    std::string s;
-    io::append_number(s, v);
-    return s;
-  };
-  auto cv = [&](double rtol) {
-    return std::vector<std::string>{"numerics.integrator=cvode", "numerics.rtol=" + num(rtol), "numerics.atol=" + num(rtol * 1e-2)};
-  };
-  AccuracyRow ref_row;
-  ref_row.method = "reference";
-  ref_row.value = spec.ref_rtol;
-  say("reference rtol", spec.ref_rtol);
-  const std::vector<State> ref = run(cv(spec.ref_rtol), rows, ref_row.steps, ref_row.rhs_evals, ref_row.wall_seconds);
-  AccuracyRow check;
-  check.method = "cvode";
-  check.value = spec.check_rtol;
-  say("confirmation rtol", spec.check_rtol);
-  const std::vector<State> tight = run(cv(spec.check_rtol), rows, check.steps, check.rhs_evals, check.wall_seconds);
-  fill(check, tight, ref);
-  res.reference_vs_tighter = *std::max_element(check.err, check.err + 7);
-  res.rows.push_back(ref_row);
-  res.rows.push_back(check);
-  for (double rtol : spec.rtols) {
-    AccuracyRow r;
-    r.method = "cvode";
-    r.value = rtol;
-    say("cvode rtol", rtol);
-    fill(r, run(cv(rtol), rows, r.steps, r.rhs_evals, r.wall_seconds), ref);
-    res.rows.push_back(r);
+// Fills row.err and row.err_dW: the errors of `a` against the reference `ref`.
+void block_errors(AccuracyRow& row, const std::vector<State>& a, const std::vector<State>& ref,
+                  const std::vector<double>& times, const std::vector<std::pair<double, double>>& periods) {
+  // Block error: the largest distance over the comparison times, relative to the block's
+  // largest reference norm over those times (a block that is ~0 at one time, like I after a
+  // replay, then does not inflate the error).
+  for (int b = 0; b < 7; ++b) {
+    double num = 0, den = 0;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      double d2 = 0, r2 = 0;
+      for (std::size_t i = 0; i < a[k].b[b].size(); ++i) {
+        d2 += (a[k].b[b][i] - ref[k].b[b][i]) * (a[k].b[b][i] - ref[k].b[b][i]);
+        r2 += ref[k].b[b][i] * ref[k].b[b][i];
+      }
+      num = std::max(num, std::sqrt(d2));
+      den = std::max(den, std::sqrt(r2));
+    }
+    row.err[b] = den > 0 ? num / den : num;
   }
-  std::vector<double> e_plain, e_pub;
-  for (double dt : spec.dts) {
-    AccuracyRow r;
-    r.method = "euler_plain";
-    r.value = dt;
-    say("plain Euler dt", dt);
-    fill(r, run({"numerics.integrator=euler", "numerics.euler_scheme=plain", "numerics.dt=" + num(dt)}, rows,
-                r.steps, r.rhs_evals, r.wall_seconds),
-         ref);
-    res.rows.push_back(r);
-    e_plain.push_back(*std::max_element(r.err, r.err + 7));
-    AccuracyRow q;
-    q.method = "euler_published";
-    q.value = dt;
-    say("published stepper dt", dt);
-    fill(q, run({"numerics.integrator=euler", "numerics.euler_scheme=published", "numerics.dt=" + num(dt)},
-                resampled(dt), q.steps, q.rhs_evals, q.wall_seconds),
-         ref);
-    res.rows.push_back(q);
-    e_pub.push_back(*std::max_element(q.err, q.err + 7));
+  // The weight change of each reward period: W(t_on + 1.9) - W(t_on - 0.1); the largest error.
+  row.err_dW = 0;
+  for (const auto& [ta, tb] : periods) {
+    const int k0 = time_index(times, ta), k1 = time_index(times, tb);
+    if (k0 < 0 || k1 < 0 || k1 <= k0) continue;
+    std::vector<double> da(kSyn), dr(kSyn);
+    for (int n = 0; n < kSyn; ++n) {
+      da[n] = a[std::size_t(k1)].b[6][n] - a[std::size_t(k0)].b[6][n];
+      dr[n] = ref[std::size_t(k1)].b[6][n] - ref[std::size_t(k0)].b[6][n];
+    }
+    row.err_dW = std::max(row.err_dW, rel(da, dr));
   }
+}
+
+std::string number_text(double v) {
+  std::string s;
+  io::append_number(s, v);
+  return s;
+}
+
+std::vector<std::string> cvode_overrides(double rtol) {
+  return {"numerics.integrator=cvode", "numerics.rtol=" + number_text(rtol), "numerics.atol=" + number_text(rtol * 1e-2)};
+}
+
+std::vector<std::string> euler_overrides(const char* scheme, double dt) {
+  return {"numerics.integrator=euler", std::string("numerics.euler_scheme=") + scheme, "numerics.dt=" + number_text(dt)};
+}
+
+double max_error(const AccuracyRow& r) { return *std::max_element(r.err, r.err + 7); }
+
+// The fitted orders of plain Euler and the published stepper over dt <= 0.005.
+void fit_orders(const std::vector<double>& dts, const std::vector<double>& e_plain, const std::vector<double>& e_pub,
+                AccuracyResult& res) {
   std::vector<double> xs2, yp, yq;
-  for (std::size_t i = 0; i < spec.dts.size(); ++i)
-    if (spec.dts[i] <= 0.005 + 1e-12) {
-      xs2.push_back(spec.dts[i]);
+  for (std::size_t i = 0; i < dts.size(); ++i)
+    if (dts[i] <= 0.005 + 1e-12) {
+      xs2.push_back(dts[i]);
       yp.push_back(e_plain[i]);
       yq.push_back(e_pub[i]);
     }
   res.euler_order = fit_slope(xs2, yp);
   res.published_order = fit_slope(xs2, yq);
+}
+
+// One study: the trajectory, its initial weights and comparison times; run() traces it with
+// one method and captures the state at those times.
+struct Study {
+  const model::Params& base;
+  const AccuracySpec& spec;
+  const std::vector<double>& times;
+  double grid;
+  std::vector<double> W0;
+  bool progress;
+
+  void say(const char* what, double v) const {
+    if (progress) std::fprintf(stderr, "accuracy: %s %g\n", what, v);
+  }
+
+  // Traces `rows` with the base parameters and `overrides`; fills row's cost columns.
+  std::vector<State> run(const std::vector<std::string>& overrides, const std::vector<sim::TrajectoryRow>& rows,
+                         AccuracyRow& row) const {
+    model::Params p = base;
+    for (const auto& o : overrides) io::apply_override(p, o, "accuracy");
+    const model::Network net(p);
+    Capture cap(times);
+    sim::TraceSpec ts2;
+    ts2.sample_dt = grid;
+    ts2.snapshot_times = times;
+    ts2.seed = spec.seed;
+    ts2.stop = spec.stop;
+    const auto c0 = std::chrono::steady_clock::now();
+    const sim::TraceResult tr = sim::run_trace(net, rows, W0.data(), ts2, cap);
+    row.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
+    row.steps = tr.stats.steps;
+    row.rhs_evals = tr.stats.rhs_evals;
+    if (tr.interrupted) throw Interrupted(SIGINT);
+    for (std::size_t k = 0; k < times.size(); ++k)
+      if (!cap.got[k]) throw NumericalError("accuracy: no sample at t = " + std::to_string(times[k]));
+    return cap.at;
+  }
+};
+
+}  // namespace
+
+AccuracyResult run_accuracy(const model::Params& base, const std::vector<sim::TrajectoryRow>& rows,
+                            const AccuracySpec& spec, bool progress) {
+  AccuracyResult res;
+  res.dts = spec.dts;
+  res.rtols = spec.rtols;
+  // Comparison times on the grid of the coarsest dt.
+  const double g = comparison_grid(spec.dts);
+  const sim::TrajectoryPath tpath = sim::trajectory_path(base, rows);
+  std::vector<std::pair<double, double>> periods;
+  choose_times(rows, tpath.jumps, g, res, periods);
+  const model::Network base_net(base);
+  const Study study{base, spec, res.times, g, sim::random_weights(base_net, spec.seed), progress};
+
+  // The reference and its confirmation at a tighter tolerance.
+  AccuracyRow ref_row;
+  ref_row.method = "reference";
+  ref_row.value = spec.ref_rtol;
+  study.say("reference rtol", spec.ref_rtol);
+  const std::vector<State> ref = study.run(cvode_overrides(spec.ref_rtol), rows, ref_row);
+  AccuracyRow check;
+  check.method = "cvode";
+  check.value = spec.check_rtol;
+  study.say("confirmation rtol", spec.check_rtol);
+  const std::vector<State> tight = study.run(cvode_overrides(spec.check_rtol), rows, check);
+  block_errors(check, tight, ref, res.times, periods);
+  res.reference_vs_tighter = max_error(check);
+  res.rows.push_back(ref_row);
+  res.rows.push_back(check);
+  // CVODE at each rtol.
+  for (double rtol : spec.rtols) {
+    AccuracyRow r;
+    r.method = "cvode";
+    r.value = rtol;
+    study.say("cvode rtol", rtol);
+    block_errors(r, study.run(cvode_overrides(rtol), rows, r), ref, res.times, periods);
+    res.rows.push_back(r);
+  }
+  // Plain Euler and the published stepper at each dt.
+  std::vector<double> e_plain, e_pub;
+  for (double dt : spec.dts) {
+    AccuracyRow r;
+    r.method = "euler_plain";
+    r.value = dt;
+    study.say("plain Euler dt", dt);
+    block_errors(r, study.run(euler_overrides("plain", dt), rows, r), ref, res.times, periods);
+    res.rows.push_back(r);
+    e_plain.push_back(max_error(r));
+    AccuracyRow q;
+    q.method = "euler_published";
+    q.value = dt;
+    study.say("published stepper dt", dt);
+    block_errors(q, study.run(euler_overrides("published", dt), resampled(rows, tpath.path, base.reward_duration, dt), q),
+                 ref, res.times, periods);
+    res.rows.push_back(q);
+    e_pub.push_back(max_error(q));
+  }
+  fit_orders(spec.dts, e_plain, e_pub, res);
   return res;
 }
 

@@ -3,10 +3,10 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "common/errors.hpp"
 #include "io/config.hpp"
 #include "io/integrity.hpp"
 #include "io/manifest.hpp"
-#include "model/errors.hpp"
 #include "version.hpp"
 
 namespace revreplay::experiment {

@@ -2,10 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <limits>
+#include <map>
 #include <numbers>
 
+#include "common/errors.hpp"
+#include "experiment/runner.hpp"
+#include "io/csv.hpp"
 #include "model/network.hpp"
+#include "sim/closed_loop.hpp"
 
 namespace revreplay::experiment {
 
@@ -119,6 +125,157 @@ std::vector<ReplayEvent> analyse_path(const model::Params& p, const std::vector<
   }
   if (rates_out) *rates_out = rec.rates;
   return out;
+}
+
+namespace {
+
+std::string num(double v) {
+  std::string s;
+  io::append_number(s, v);
+  return s;
+}
+
+void throw_if_stopped(const ReplayStudySpec& spec) {
+  if (spec.stop && spec.stop->load()) throw Interrupted(interrupt_signal() ? interrupt_signal() : SIGINT);
+}
+
+void append(std::vector<ReplayEvent>& to, const std::vector<ReplayEvent>& ev) { to.insert(to.end(), ev.begin(), ev.end()); }
+
+using Conditions = std::vector<std::pair<std::string, model::Params>>;
+
+// The conditions every source is analysed under: global inhibition off/on, each tau_e, each psi_max.
+Conditions conditions(const model::Params& base, const ReplayStudySpec& spec) {
+  Conditions conds;
+  for (const std::string& i : {std::string("off"), std::string("on")}) {
+    if (spec.inhibition != "both" && spec.inhibition != i) continue;
+    model::Params p = base;
+    p.inhibition = i == "on";
+    conds.emplace_back("inhibition=" + i, p);
+  }
+  for (double te : spec.tau_es) {
+    model::Params p = base;
+    p.tau_e = te;
+    conds.emplace_back("tau_e=" + num(te), p);
+  }
+  for (double pm : spec.psi_maxes) {
+    model::Params p = base;
+    p.psi_max = pm;
+    conds.emplace_back("psi_max=" + num(pm), p);
+  }
+  return conds;
+}
+
+// Straight paths into the goal: every condition (with the reward period's raster for the longest
+// path under the inhibition conditions), and replay timing, CVODE (1 ms samples) against the
+// published 10 ms stepper.
+void straight_paths(const model::Params& base, const ReplayStudySpec& spec, const Conditions& conds,
+                    ReplayStudyResult& res) {
+  const double heading = 60.0 * std::numbers::pi / 180.0;
+  for (double L : spec.lengths) {
+    throw_if_stopped(spec);
+    const auto rows = straight_path(base, L, heading, base.reward_duration);
+    const std::string src = "straight_" + num(L) + "m";
+    for (const auto& [name, p] : conds) {
+      sim::RateSeries rates;
+      append(res.events, analyse_path(p, rows, src, name, spec.seed, &rates));
+      if (L == spec.lengths.back() && name.rfind("inhibition=", 0) == 0) {
+        ReplayRaster r;
+        r.condition = name.substr(0, 10) + "_" + name.substr(11);
+        for (std::size_t k = 0; k < rates.t.size(); ++k) {
+          if (rates.t[k] < rows.back().t - p.reward_duration + 0.8) continue;
+          r.rates.t.push_back(rates.t[k]);
+          r.rates.x.push_back(rates.x[k]);
+        }
+        res.rasters.push_back(std::move(r));
+      }
+    }
+    model::Params pub = base;
+    pub.integrator = model::Integrator::euler;
+    pub.euler_scheme = model::EulerScheme::published;
+    pub.inhibition = false;
+    model::Params cv = base;
+    cv.inhibition = false;
+    const auto a = analyse_path(cv, rows, src, "cvode", spec.seed);
+    const auto b = analyse_path(pub, rows, src, "published", spec.seed);
+    if (!a.empty() && !b.empty()) {
+      res.timing.push_back({src, "replay_duration", -1, a[0].duration, b[0].duration, b[0].duration - a[0].duration});
+      res.timing.push_back(
+          {src, "onset_latency", -1, a[0].onset_latency, b[0].onset_latency, b[0].onset_latency - a[0].onset_latency});
+    }
+  }
+}
+
+// The goal visits of the prescribed paths, under every condition.
+void prescribed_paths(const ReplayStudySpec& spec, const Conditions& conds, ReplayStudyResult& res) {
+  for (const auto& [source, rows] : spec.paths)
+    for (const auto& [name, p] : conds) {
+      throw_if_stopped(spec);
+      append(res.events, analyse_path(p, rows, source, name, spec.seed));
+    }
+}
+
+// Records the poses and events of each trial of a closed-loop experiment.
+struct TrialPaths final : sim::ExperimentObserver {
+  std::map<int, std::vector<sim::TrajectoryRow>> rows;
+  std::map<int, double> goal, start;
+  bool wants_poses() const override { return true; }
+  void trial_start(const sim::ExperimentSpec&, int trial, const double*) override { start[trial] = -1; }
+  void pose(const sim::ExperimentSpec&, int trial, double t, const body::Pose& q, int reward) override {
+    if (start[trial] < 0) start[trial] = t;
+    rows[trial].push_back({t, q.x, q.y, q.theta, reward});
+  }
+  void event(const sim::ExperimentSpec&, int trial, double t, const std::string& name) override {
+    if (name == "goal" && !goal.count(trial)) goal[trial] = t;
+  }
+};
+
+// Closed-loop trials (continuous protocol, fast plain Euler network; the goal entry is exact),
+// each trial's path traced on a fresh network.
+void closed_loop_trials(const model::Params& base, const ReplayStudySpec& spec, ReplayStudyResult& res) {
+  for (int k = 0; k < spec.runs; ++k) {
+    throw_if_stopped(spec);
+    model::Params loop = base;
+    loop.integrator = model::Integrator::euler;
+    loop.euler_scheme = model::EulerScheme::plain;
+    loop.body_model = model::BodyModel::kinematic;
+    sim::ExperimentSpec es;
+    es.index = k;
+    es.seed = spec.seed;
+    es.trials = 5;
+    TrialPaths tp;
+    const sim::ExperimentResult er = sim::run_experiment(loop, es, &tp);
+    for (const auto& r : er.trials) {
+      if (r.timed_out || !tp.goal.count(r.trial)) continue;
+      std::vector<sim::TrajectoryRow> rows = tp.rows[r.trial];
+      if (rows.size() < 10) continue;
+      const double t0 = rows.front().t;
+      for (auto& row : rows) row.t -= t0;
+      const std::string source = "run" + std::to_string(k) + "_trial" + std::to_string(r.trial);
+      // Goal entry: exact (on the pose path) against the first 10 ms grid point of the trial.
+      const double exact = tp.goal[r.trial] - tp.start[r.trial];
+      const double grid = std::ceil(exact / 0.01 - 1e-9) * 0.01;
+      res.timing.push_back({source, "goal_entry", -1, exact, grid, grid - exact});
+      // Keep exploration and the reward rows of this visit.
+      std::vector<sim::TrajectoryRow> kept;
+      for (const auto& row : rows)
+        if (row.t <= exact + base.reward_duration + 1e-9) kept.push_back(row);
+      append(res.events, analyse_path(base, kept, source, "closed_loop", spec.seed));
+    }
+  }
+}
+
+}  // namespace
+
+ReplayStudyResult run_replay_study(const model::Params& p, const ReplayStudySpec& spec) {
+  model::Params base = p;
+  base.replay = true;
+  base.integrator = model::Integrator::cvode;
+  const Conditions conds = conditions(base, spec);
+  ReplayStudyResult res;
+  straight_paths(base, spec, conds, res);
+  prescribed_paths(spec, conds, res);
+  closed_loop_trials(base, spec, res);
+  return res;
 }
 
 }  // namespace revreplay::experiment

@@ -17,11 +17,11 @@
 #include <sstream>
 #include <thread>
 
+#include "common/errors.hpp"
 #include "io/csv.hpp"
 #include "io/hdf5.hpp"
 #include "io/integrity.hpp"
 #include "io/manifest.hpp"
-#include "model/errors.hpp"
 #include "model/network.hpp"
 #include "version.hpp"
 

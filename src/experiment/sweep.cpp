@@ -8,12 +8,12 @@
 #include <set>
 #include <sstream>
 
+#include "common/errors.hpp"
 #include "experiment/runner.hpp"
 #include "io/config.hpp"
 #include "io/csv.hpp"
 #include "io/integrity.hpp"
 #include "io/manifest.hpp"
-#include "model/errors.hpp"
 
 namespace revreplay::experiment {
 namespace fs = std::filesystem;
@@ -329,7 +329,7 @@ int assemble(const SweepConfig& cfg, const std::string& out) {
         t.push_back(r.time_to_goal);
         if (r.trial > cfg.trials - last_n && r.timed_out) ++late_timeouts;
       }
-      // Stuck: timed out in at least 8 of the last 10 trials (MODEL_NOTES §8).
+      // Stuck: timed out in at least 8 of the last 10 trials (docs/model.md §N8.7).
       if (late_timeouts * 10 >= 8 * last_n) ++stuck;
       times.push_back(t);
     }

@@ -20,9 +20,9 @@
 #include <numeric>
 #include <sstream>
 
+#include "common/errors.hpp"
 #include "integrate/fast_nvector.hpp"
 #include "integrate/integrator.hpp"
-#include "model/errors.hpp"
 
 namespace revreplay::integrate {
 

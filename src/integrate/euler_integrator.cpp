@@ -6,8 +6,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/errors.hpp"
 #include "integrate/integrator.hpp"
-#include "model/errors.hpp"
 
 namespace revreplay::integrate {
 namespace {

@@ -1,7 +1,7 @@
 #include "common/cpu_dispatch.hpp"
 #include "integrate/fast_nvector.hpp"
 
-#include "model/reduce.hpp"
+#include "common/reduce.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -98,7 +98,7 @@ void add_const(N_Vector x, sunrealtype b, N_Vector z) {
 sunrealtype dot(N_Vector x, N_Vector y) {
   const sunrealtype *xd = D(x), *yd = D(y);
   const sunindextype n = N(x);
-  return model::fixed_sum(n, [&](sunindextype i) { return xd[i] * yd[i]; });
+  return common::fixed_sum(n, [&](sunindextype i) { return xd[i] * yd[i]; });
 }
 
 sunrealtype max_norm(N_Vector x) {
@@ -113,7 +113,7 @@ sunrealtype max_norm(N_Vector x) {
 REVREPLAY_HOT sunrealtype wsqrsum(N_Vector x, N_Vector w) {
   const sunrealtype *xd = D(x), *wd = D(w);
   const sunindextype n = N(x);
-  return model::fixed_sum(n, [&](sunindextype i) {
+  return common::fixed_sum(n, [&](sunindextype i) {
     const sunrealtype p = xd[i] * wd[i];
     return p * p;
   });
@@ -122,7 +122,7 @@ REVREPLAY_HOT sunrealtype wsqrsum(N_Vector x, N_Vector w) {
 REVREPLAY_HOT sunrealtype wsqrsum_mask(N_Vector x, N_Vector w, N_Vector id) {
   const sunrealtype *xd = D(x), *wd = D(w), *m = D(id);
   const sunindextype n = N(x);
-  return model::fixed_sum(n, [&](sunindextype i) {
+  return common::fixed_sum(n, [&](sunindextype i) {
     const sunrealtype p = m[i] > 0 ? xd[i] * wd[i] : 0.0;
     return p * p;
   });
@@ -146,7 +146,7 @@ sunrealtype vmin(N_Vector x) {
 sunrealtype l1_norm(N_Vector x) {
   const sunrealtype* xd = D(x);
   const sunindextype n = N(x);
-  return model::fixed_sum(n, [&](sunindextype i) { return std::fabs(xd[i]); });
+  return common::fixed_sum(n, [&](sunindextype i) { return std::fabs(xd[i]); });
 }
 
 void compare(sunrealtype c, N_Vector x, N_Vector z) {

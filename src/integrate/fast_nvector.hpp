@@ -4,7 +4,7 @@
 // Debian's SUNDIALS 6.4 is compiled without optimisation, and its serial vector leaves the fused
 // operations unset, so CVODE would fall back to chains of slow linear sums. This vector provides
 // every operation CVODE, SPGMR and the fixed-point solver use as -O3 loops (sums in a fixed
-// eight-lane order, model/reduce.hpp, so that results do not depend on buffer alignment) and the
+// eight-lane order, common/reduce.hpp, so that results do not depend on buffer alignment) and the
 // fused and vector-array operations.
 //
 // Resizable: each vector owns `capacity` values, and every clone of a vector shares one

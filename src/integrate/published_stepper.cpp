@@ -1,7 +1,7 @@
 #include "integrate/published_stepper.hpp"
 
-#include "model/errors.hpp"
-#include "model/reduce.hpp"
+#include "common/errors.hpp"
+#include "common/reduce.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -23,8 +23,6 @@ PublishedStepper::PublishedStepper(const model::Network& net, const double* W0)
   yt_.fill(0.0);
   y_.fill(0.0);
 }
-
-void PublishedStepper::set_weights(const double* W) { std::copy(W, W + kSyn, W_.begin()); }
 
 void PublishedStepper::check_finite(int trial) const {
   auto fail = [&](const char* what, int i) {
@@ -83,7 +81,7 @@ void PublishedStepper::update_column(int j, double cs) {
   }
 #pragma omp simd
   for (int i = 0; i < kAction; ++i) w[i] = std::max(w[i] + cs * Ej[i], 0.0);
-  const double n2 = model::fixed_sum(kAction, [&](int i) { return w[i] * w[i]; });
+  const double n2 = common::fixed_sum(kAction, [&](int i) { return w[i] * w[i]; });
   if (n2 > 0) {
     const double inv = 1.0 / std::sqrt(n2);
 #pragma omp simd
@@ -210,7 +208,7 @@ StepEvents PublishedStepper::step_impl(double px, double py, double theta, int r
     const double* x1 = xp.data();
 #pragma omp simd
     for (int j = 0; j < kPlace; ++j) {
-      const double s = amp * model::vlogistic(beta * (x1[j] - xh));
+      const double s = amp * common::vlogistic(beta * (x1[j] - xh));
       psi[j] = std::min(psi[j] + dt * ((ss - psi[j]) / tau + s), cap);
     }
   }

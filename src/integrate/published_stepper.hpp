@@ -1,4 +1,4 @@
-// The published implementation's 10 ms stepper (shared/MODEL_NOTES.md §3), step for step and in
+// The published implementation's 10 ms stepper (docs/model.md §N3), step for step and in
 // the same order. Iteration n reads the pose and reward of row n and computes every new value
 // from the values of iteration n-1:
 //
@@ -75,8 +75,6 @@ class PublishedStepper {
   void eligibility(double* out) const;  // e = scale * E, column-major 72 x 100
   // Throws NumericalError naming the first non-finite value (after `trial`, for the message).
   void check_finite(int trial) const;
-  // Sets the weights (e.g. from a checkpoint); column-major.
-  void set_weights(const double* W);
 
  private:
   // (step's body; its own name so that it can be compiled per CPU, common/cpu_dispatch.hpp)

@@ -6,9 +6,9 @@
 #include <map>
 #include <sstream>
 
+#include "common/errors.hpp"
 #include "io/integrity.hpp"
 #include "io/presets_embedded.hpp"
-#include "model/errors.hpp"
 
 namespace po = boost::program_options;
 

@@ -9,8 +9,8 @@
 #include <numbers>
 #include <sstream>
 
+#include "common/errors.hpp"
 #include "io/integrity.hpp"
-#include "model/errors.hpp"
 #include "model/params.hpp"
 
 namespace revreplay::io {

@@ -12,7 +12,7 @@
 #include <memory>
 #include <system_error>
 
-#include "model/errors.hpp"
+#include "common/errors.hpp"
 
 namespace revreplay::io {
 namespace fs = std::filesystem;

@@ -9,7 +9,7 @@
 
 #include <string>
 
-#include "model/errors.hpp"
+#include "common/errors.hpp"
 
 namespace revreplay::io {
 
@@ -20,7 +20,7 @@ std::string file_sha256(const std::string& path, const std::string& what = "file
 // Throws InputError unless `path` names a readable regular file (or a symlink to one).
 void check_input_file(const std::string& path, const std::string& what);
 
-using revreplay::shown;  // model/errors.hpp
+using revreplay::shown;  // common/errors.hpp
 
 // Whether another process holds `dir`'s revreplay lock (a run is writing it).
 bool directory_in_use(const std::string& dir);

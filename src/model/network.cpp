@@ -1,7 +1,7 @@
 #include "model/network.hpp"
 
-#include "model/reduce.hpp"
-#include "model/vmath.hpp"
+#include "common/reduce.hpp"
+#include "common/vmath.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -56,12 +56,12 @@ REVREPLAY_HOT void place_input_kernel(double px, double py, double k, double amp
 #pragma omp simd
   for (int c = 0; c < kGrid; ++c) {
     const double d = px - cx[c];
-    ex[c] = vexp(-d * d * k);
+    ex[c] = common::vexp(-d * d * k);
   }
 #pragma omp simd
   for (int r = 0; r < kGrid; ++r) {
     const double d = py - cy[r];
-    ey[r] = amp * vexp(-d * d * k);
+    ey[r] = amp * common::vexp(-d * d * k);
   }
   for (int r = 0; r < kGrid; ++r)
 #pragma omp simd
@@ -81,7 +81,7 @@ REVREPLAY_HOT void heading_code_kernel(double th, double inv, const double* angl
     double d = th - angle[i];  // in (-2pi, 2pi): wrap to (-pi, pi]
     d = d > kPi ? d - 2 * kPi : d;
     d = d <= -kPi ? d + 2 * kPi : d;
-    out[i] = vexp(-d * d * inv);
+    out[i] = common::vexp(-d * d * inv);
   }
 }
 }  // namespace
@@ -138,7 +138,7 @@ void Network::action_mean_cols(const double* x, const Workspace& ws, double* yti
   }
   const double c1 = p_.c1, off = p_.sigmoid == Sigmoid::midpoint ? -p_.c1 * p_.c2 : p_.c2;
 #pragma omp simd
-  for (int i = 0; i < kAction; ++i) ytilde[i] = vlogistic(c1 * acc[i] + off);
+  for (int i = 0; i < kAction; ++i) ytilde[i] = common::vlogistic(c1 * acc[i] + off);
 }
 
 void Network::action_replay_cols(const double* T, const double* x, const Workspace& ws, double* yrep) const {
@@ -159,7 +159,7 @@ void Network::action_replay_cols(const double* T, const double* x, const Workspa
   }
   const double c1 = p_.c1, off = p_.sigmoid == Sigmoid::midpoint ? -p_.c1 * p_.c2 : p_.c2;
 #pragma omp simd
-  for (int i = 0; i < kAction; ++i) yrep[i] = vlogistic(c1 * acc[i] + off);
+  for (int i = 0; i < kAction; ++i) yrep[i] = common::vlogistic(c1 * acc[i] + off);
 }
 
 void Network::population_vector(const double* y, double& angle, double& magnitude) const {

@@ -22,8 +22,8 @@
 #include <cstddef>
 #include <vector>
 
+#include "common/vmath.hpp"
 #include "model/params.hpp"
-#include "model/vmath.hpp"
 
 namespace revreplay::model {
 
@@ -113,8 +113,6 @@ class Network {
   double centre_y(int k) const { return cy_[k / kGrid]; }
   // Heading coded by action cell i (rad), 5 degrees apart.
   double action_angle(int i) const { return angle_[i]; }
-  double action_cos(int i) const { return cos_[i]; }
-  double action_sin(int i) const { return sin_[i]; }
   // Recurrent stencil: neighbours of cell j and the weights w^place_jk.
   int n_neighbours(int j) const { return nn_[j]; }
   int neighbour(int j, int m) const { return nb_[j][m]; }
@@ -131,7 +129,7 @@ class Network {
   double psi_drive(double psi, double x) const {
     return (p_.psi_ss - psi) / p_.tau_psi + (p_.psi_max - 1.0) * logistic(p_.psi_beta * (x - p_.psi_x_half));
   }
-  static double logistic(double a) { return vlogistic(a); }  // 1/(1 + exp(-a))
+  static double logistic(double a) { return common::vlogistic(a); }  // 1/(1 + exp(-a))
 
   // Indices of the cells with x > 0 into ws.active; returns the count.
   int collect_active(const double* x, Workspace& ws) const;

@@ -11,7 +11,7 @@
 #include <numbers>
 #include <sstream>
 
-#include "model/errors.hpp"
+#include "common/errors.hpp"
 
 namespace revreplay::model {
 namespace {
@@ -108,11 +108,17 @@ std::vector<ParamSpec> build_table() {
              "between trials reset only psi and eligibility (published) or all variables but the weights (paper)"),
       choice(&P::wall_network, "wall.network", WallNetwork::frozen, {"frozen", "running"},
              "during a wall manoeuvre: network frozen apart from the R = -1 weight updates with e frozen, then e and psi reset (published), or all variables run with R = -1 (paper)"),
-      // ---- task: MODEL_NOTES §1
+      // ---- task: docs/model.md §N1
       real(&P::arena_radius, "arena.radius", 1.0, "m", 0, 100, true, "radius of the circular arena (assumption: 1.0 m)"),
       real(&P::goal_x, "goal.x", 0.0, "m", -100, 100, false, "goal square centre x"),
       real(&P::goal_y, "goal.y", 0.7, "m", -100, 100, false, "goal square centre y"),
       real(&P::goal_half_width, "goal.half_width", 0.15, "m", 0, 100, true, "goal square half width"),
+      choice(&P::task_kind, "task.kind", TaskKind::water_maze, {"water_maze", "reversal"},
+             "the task (sim/task.hpp): the paper's water maze, one hidden goal for every trial; or reversal learning, the goal moves to (goal.moved_x, goal.moved_y) after trial goal.move_after_trial"),
+      real(&P::goal_moved_x, "goal.moved_x", -0.6, "m", -100, 100, false, "reversal task: goal square centre x after the move"),
+      real(&P::goal_moved_y, "goal.moved_y", 0.3, "m", -100, 100, false, "reversal task: goal square centre y after the move"),
+      integer(&P::goal_move_after, "goal.move_after_trial", 15, "", 0, 1000000,
+              "reversal task: trials 1..N use goal.x, goal.y; trials after N the moved goal"),
       real(&P::start1_x, "start.first_x", -0.7, "m", -100, 100, false, "start x of trial 1"),
       real(&P::start1_y, "start.first_y", 0.0, "m", -100, 100, false, "start y of trial 1"),
       real(&P::start1_theta, "start.first_theta", 0.0, "rad", 0, two_pi, false, "start heading of trial 1"),
@@ -132,7 +138,7 @@ std::vector<ParamSpec> build_table() {
       real(&P::wall_turn_until, "wall.turn_until", 2.5, "s", 0, 100, false, "the turn ends this long after the detection"),
       real(&P::timeout, "trial.timeout", 120.0, "s", 0, 1e6, true, "a trial ends unsuccessfully after this much exploration time"),
       real(&P::robot_time_per_iteration, "protocol.robot_time_per_iteration", 0.01, "s", 0, 1, true,
-           "reference protocol: robot seconds per 10 ms network iteration (published clock: see MODEL_NOTES §8)"),
+           "reference protocol: robot seconds per 10 ms network iteration (published clock: see docs/model.md §N8.8)"),
       // ---- MiRo-e body (manufacturer's specification)
       real(&P::body_mass, "body.mass", 3.3, "kg", 0, 1e3, true, "chassis mass"),
       real(&P::wheel_track, "body.wheel_track", 0.164, "m", 0, 10, true, "distance between the driven wheels"),
@@ -147,7 +153,7 @@ std::vector<ParamSpec> build_table() {
       choice(&P::integrator, "numerics.integrator", Integrator::cvode, {"cvode", "euler"},
              "CVODE (variable step, default) or fixed-step Euler"),
       choice(&P::euler_scheme, "numerics.euler_scheme", EulerScheme::published, {"published", "plain"},
-             "Euler: the published stepper (MODEL_NOTES §3) or plain explicit Euler on the right-hand side"),
+             "Euler: the published stepper (docs/model.md §N3) or plain explicit Euler on the right-hand side"),
       choice(&P::method, "numerics.method", Method::adams, {"adams", "bdf"},
              "CVODE method: Adams + fixed-point iteration, or BDF + matrix-free SPGMR"),
       choice(&P::precond, "numerics.precond", Precond::none, {"none", "jacobi"}, "BDF/SPGMR preconditioner"),
@@ -252,15 +258,26 @@ void validate(const Params& p) {
   if (p.replay_delay + p.replay_duration > p.reward_duration)
     fail("replay.delay + replay.duration must end within reward.goal_duration");
   if (p.wall_turn_until < p.backup_time) fail("wall.turn_until must be >= wall.backup_time");
+  if (p.task_kind == TaskKind::reversal) {
+    const double cx = std::fabs(p.goal_moved_x) + p.goal_half_width, cy = std::fabs(p.goal_moved_y) + p.goal_half_width;
+    if (std::hypot(cx, cy) >= p.arena_radius)
+      fail("task.kind = reversal: the moved goal square at (" + num(p.goal_moved_x) + ", " + num(p.goal_moved_y) +
+           ") with half width " + num(p.goal_half_width) + " does not fit inside the arena (radius " + num(p.arena_radius) + ")");
+  }
 }
 
 std::string parameters_markdown() {
   std::ostringstream os;
   os << "| key | default (reference) | unit | allowed | meaning |\n|---|---|---|---|---|\n";
   const Params d = default_params();
+  // A '|' inside a cell (choice lists, |population vector|) would split the row: escaped.
+  auto cell = [](std::string v) {
+    for (std::size_t i = v.find('|'); i != std::string::npos; i = v.find('|', i + 2)) v.replace(i, 1, "\\|");
+    return v;
+  };
   for (const auto& s : param_table())
-    os << "| `" << s.key << "` | " << format_value(s, d) << " | " << s.unit << " | " << allowed_text(s)
-       << " | " << s.doc << " |\n";
+    os << "| `" << s.key << "` | " << cell(format_value(s, d)) << " | " << s.unit << " | " << cell(allowed_text(s))
+       << " | " << cell(s.doc) << " |\n";
   return os.str();
 }
 

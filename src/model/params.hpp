@@ -4,7 +4,7 @@
 //
 // Paper = Whelan, Prescott & Vasilaki, "A Robotic Model of Hippocampal Reverse Replay for
 // Reinforcement Learning" (Tables 1-2). "Published" = the authors' implementation
-// (shared/MODEL_NOTES.md). Each text/implementation difference is its own switch.
+// (docs/model.md §N1-§N3). Each text/implementation difference is its own switch.
 #pragma once
 
 #include <functional>
@@ -18,7 +18,7 @@ inline constexpr int kGrid = 10;     // grid side
 inline constexpr int kAction = 72;   // action cells, 5 degrees apart
 inline constexpr int kSyn = kAction * kPlace;  // place->action synapses
 
-// MODEL_NOTES §2 row 1: the sigmoid of the action cells.
+// docs/model.md §N2 row 1: the sigmoid of the action cells.
 enum class Sigmoid { midpoint, literal };
 // Row 2: what y is in the eligibility trace during exploration.
 enum class ExplorationY { heading, sample };
@@ -37,12 +37,13 @@ enum class GoalRule { target_throughout, rl_then_supervised };
 enum class WallNetwork { frozen, running };
 // Row 8: what is reset between trials.
 enum class TrialReset { psi_elig, all };
-// Recurrent weights (MODEL_NOTES §1): each incoming row normalised to sum 8, or all 1.
+// Recurrent weights (docs/model.md §N1): each incoming row normalised to sum 8, or all 1.
 enum class RecurrentNorm { row_sum8, unit };
-// Euler flavour: the published stepper (MODEL_NOTES §3) or plain explicit Euler on the RHS.
+// Euler flavour: the published stepper (docs/model.md §N3) or plain explicit Euler on the RHS.
 enum class EulerScheme { published, plain };
 enum class Integrator { cvode, euler };
 enum class BodyModel { ode, kinematic };
+enum class TaskKind { water_maze, reversal };
 enum class Method { adams, bdf };
 enum class Precond { none, jacobi };
 
@@ -72,8 +73,11 @@ struct Params {
   bool recurrent_without_replay;
   TrialReset trial_reset;
   WallNetwork wall_network;
-  // --- task (MODEL_NOTES §1) ---
+  // --- task (docs/model.md §N1) ---
+  TaskKind task_kind;
   double arena_radius, goal_x, goal_y, goal_half_width;
+  double goal_moved_x, goal_moved_y;  // reversal: the goal after trial goal_move_after
+  int goal_move_after;
   double start1_x, start1_y, start1_theta, start_x_half, start_y_min, start_y_max;
   double speed, heading_gain, decision_interval, magnitude_threshold;
   double walk_noise, walk_min_gap;

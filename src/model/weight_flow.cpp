@@ -2,8 +2,8 @@
 
 #include <cmath>
 
+#include "common/reduce.hpp"
 #include "model/params.hpp"
-#include "model/reduce.hpp"
 
 namespace revreplay::model {
 
@@ -17,14 +17,14 @@ int flow_column_l2(double* w, const double* v, double A) {
   int clips = 0;
   for (int iter = 0; iter <= kAction && A > 0.0; ++iter) {
     for (int i = 0; i < kAction; ++i) u[i] = held[i] ? 0.0 : v[i];
-    const double a2 = fixed_sum(kAction, [&](int i) { return u[i] * u[i]; });
-    const double r2 = fixed_sum(kAction, [&](int i) { return w[i] * w[i]; });
+    const double a2 = common::fixed_sum(kAction, [&](int i) { return u[i] * u[i]; });
+    const double r2 = common::fixed_sum(kAction, [&](int i) { return w[i] * w[i]; });
     if (!(a2 > 0.0) || !(r2 > 0.0)) return clips;
     const double a = std::sqrt(a2), r = std::sqrt(r2);
     for (int i = 0; i < kAction; ++i) u[i] /= a;
-    const double c = fixed_sum(kAction, [&](int i) { return w[i] * u[i]; }) / r;
+    const double c = common::fixed_sum(kAction, [&](int i) { return w[i] * u[i]; }) / r;
     for (int i = 0; i < kAction; ++i) n[i] = w[i] / r - c * u[i];
-    const double s = std::sqrt(fixed_sum(kAction, [&](int i) { return n[i] * n[i]; }));
+    const double s = std::sqrt(common::fixed_sum(kAction, [&](int i) { return n[i] * n[i]; }));
     if (!(s > 1e-15)) return clips;  // w on the axis of the push: a fixed point
     for (int i = 0; i < kAction; ++i) n[i] /= s;
     const double phi0 = std::atan2(s, c);  // in (0, pi)

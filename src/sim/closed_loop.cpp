@@ -8,11 +8,12 @@
 
 #include "body/arena.hpp"
 #include "integrate/published_stepper.hpp"
-#include "model/errors.hpp"
+#include "common/errors.hpp"
 #include "sim/decision.hpp"
 #include "sim/network_engine.hpp"
 #include "sim/pose_source.hpp"
 #include "sim/rng.hpp"
+#include "sim/task.hpp"
 #include "sim/trace.hpp"
 
 namespace revreplay::sim {
@@ -64,7 +65,7 @@ struct DecisionStats {
   }
 };
 
-// The wall manoeuvre's commands: back up, then turn anticlockwise (MODEL_NOTES §1).
+// The wall manoeuvre's commands: back up, then turn anticlockwise (docs/model.md §N1).
 struct Manoeuvre {
   double backup_time, turn_until, backup_speed, turn_rate;
   explicit Manoeuvre(const model::Params& p)
@@ -147,7 +148,8 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
   const Manoeuvre man(p);
   const double dt = p.dt, rdt = p.robot_time_per_iteration;
   const long per_decision = std::max(1L, std::lround(p.decision_interval / dt));
-  const long timeout_iters = std::lround(p.timeout / dt);
+  const Task task(p);
+  const long timeout_iters = std::lround(task.timeout() / dt);
   const bool sample_mode = p.exploration_y == model::ExplorationY::sample;
   const bool poses = obs && obs->wants_poses();
   std::vector<double> held(kAction, 0.0);
@@ -177,8 +179,9 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
   ExperimentResult res;
   double robot_clock = 0;
   for (int trial = 1; trial <= spec.trials; ++trial) {
-    const body::Pose s0 = start_pose(p, trial, starts);
+    const body::Pose s0 = task.start_pose(trial, starts);
     body->reset(s0);
+    if (obs && trial > 1 && task.moved(trial) && !task.moved(trial - 1)) obs->event(spec, trial, robot_clock, "goal_moved");
     double target = s0.theta;
     dm.start_trial(target);
     if (obs) obs->trial_start(spec, trial, st.W());
@@ -200,7 +203,7 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
         return res;
       }
       const body::Pose q = body->pose();
-      if (in_goal(p, q.x, q.y)) {  // goal test (wins over a wall)
+      if (task.in_goal(trial, q.x, q.y)) {  // goal test (wins over a wall)
         body->command(0, 0);
         if (obs) obs->event(spec, trial, robot_clock, "goal");
         do {
@@ -252,7 +255,7 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
           return res;
         }
         st.unfreeze();
-        target = body->pose().theta;  // MODEL_NOTES §8.4
+        target = body->pose().theta;  // docs/model.md §N8.4
         continue;
       }
       st.step(q.x, q.y, q.theta, 0, sample_mode ? held.data() : nullptr);  // network step
@@ -274,7 +277,7 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
       if (poses) obs->pose(spec, trial, robot_clock, body->pose(), 0);
       sample(trial, robot_clock, body->pose(), 0);
     }
-    rec.time_to_goal = rec.timed_out ? p.timeout : double(it) * dt;
+    rec.time_to_goal = rec.timed_out ? task.timeout() : double(it) * dt;
     rec.robot_time = trial_robot;
     rec.pinned_s = pins.pinned_seconds();
     ds.fill(rec);
@@ -303,14 +306,15 @@ struct Located {
 // so intervals are split until that bound excludes a root or a sign change brackets one.
 class EventFinder {
  public:
-  EventFinder(const model::Params& p, const HermitePath& path) : p_(p), path_(path) {
+  EventFinder(const model::Params& p, const Task& task, const HermitePath& path) : p_(p), task_(task), path_(path) {
     const double v = p.max_wheel_speed;
     const double w = 2.0 * p.max_wheel_speed / p.wheel_track;
     L_goal_ = v * 1.05;
     L_sonar_ = (v + w * (p.sonar_offset + p.sonar_max)) * 1.05;
   }
 
-  double goal(double t) const { return goal_witness(p_, path_.pose_at(t)); }
+  void set_trial(int trial) { trial_ = trial; }
+  double goal(double t) const { return task_.goal_witness(trial_, path_.pose_at(t)); }
   double sonar(double t) const {
     return body::sonar_range(path_.pose_at(t), p_.arena_radius, p_.sonar_offset, p_.sonar_max) - p_.sonar_threshold;
   }
@@ -361,7 +365,9 @@ class EventFinder {
   }
 
   const model::Params& p_;
+  const Task& task_;
   const HermitePath& path_;
+  int trial_ = 1;
   double L_goal_, L_sonar_;
 };
 
@@ -377,7 +383,7 @@ class ContinuousLoop {
       : p_(p), spec_(spec), obs_(obs), stop_(stop), net_(p), W0_(initial_weights(p, net_, spec)),
         eng_(net_, W0_.data(), path_), starts_(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), kStreamStarts}),
         drng_(spec.seed, {spec.condition, std::uint64_t(spec.index), kStreamDecisions}), dm_(net_, drng_),
-        body_(make_body(p)), finder_(p, path_), man_(p), act_dt_(obs ? obs->activity_interval() : 0.0) {}
+        body_(make_body(p)), task_(p), finder_(p, task_, path_), man_(p), act_dt_(obs ? obs->activity_interval() : 0.0) {}
 
   ExperimentResult run() {
     for (int trial = 1; trial <= spec_.trials; ++trial) {
@@ -493,8 +499,10 @@ class ContinuousLoop {
 
   // Returns false if interrupted.
   bool run_trial(int trial) {
-    const body::Pose s0 = start_pose(p_, trial, starts_);
+    const body::Pose s0 = task_.start_pose(trial, starts_);
     body_->reset(s0);
+    finder_.set_trial(trial);
+    if (obs_ && trial > 1 && task_.moved(trial) && !task_.moved(trial - 1)) obs_->event(spec_, trial, t_, "goal_moved");
     path_.clear();
     path_.push(knot_of(t_, *body_));
     if (trial == 1) eng_.start(t_);
@@ -511,7 +519,7 @@ class ContinuousLoop {
     int wall_streak = 0;
     while (true) {
       if (stopped()) return false;
-      const double seg_end = std::min(next_decision, p_.timeout);
+      const double seg_end = std::min(next_decision, task_.timeout());
       const double t1 = t_ + (seg_end - explore);
       look_ahead(t1, nullptr, 0);
       const Located ev = finder_.find(t_, t1);
@@ -542,7 +550,7 @@ class ContinuousLoop {
         if (stopped()) return false;
         continue;
       }
-      if (explore >= p_.timeout - 1e-9) {
+      if (explore >= task_.timeout() - 1e-9) {
         rec.timed_out = true;
         eng_.reset_psi_elig("timeout");
         forward_events(trial);
@@ -561,7 +569,7 @@ class ContinuousLoop {
       path_.trim_before(t_);
     }
     eng_.check_finite(("end of trial " + std::to_string(trial)).c_str());
-    rec.time_to_goal = rec.timed_out ? p_.timeout : explore;
+    rec.time_to_goal = rec.timed_out ? task_.timeout() : explore;
     rec.robot_time = explore;
     rec.pinned_s = pins_.pinned_seconds();
     ds.fill(rec);
@@ -609,7 +617,7 @@ class ContinuousLoop {
     feed_pins(trial, t0, t1, [&](double t) { return t - t0 < man_.backup_time - 1e-9 ? man_.backup_speed : 0.0; });
     t_ = t1;
     forward_events(trial);
-    target_ = body_->pose().theta;  // MODEL_NOTES §8.4
+    target_ = body_->pose().theta;  // docs/model.md §N8.4
     path_.trim_before(t_);
   }
 
@@ -629,6 +637,7 @@ class ContinuousLoop {
   Rng starts_, drng_;
   DecisionMaker dm_;
   std::unique_ptr<body::Body> body_;
+  Task task_;
   EventFinder finder_;
   Manoeuvre man_;
   PinDetector pins_;
@@ -655,23 +664,6 @@ body::BodyConfig body_config(const model::Params& p) {
   c.sonar_max = p.sonar_max;
   c.physics_dt = p.physics_dt;
   return c;
-}
-
-bool in_goal(const model::Params& p, double x, double y) {
-  return std::fabs(x - p.goal_x) < p.goal_half_width && std::fabs(y - p.goal_y) < p.goal_half_width;
-}
-
-double goal_witness(const model::Params& p, const body::Pose& q) {
-  return std::max(std::fabs(q.x - p.goal_x), std::fabs(q.y - p.goal_y)) - p.goal_half_width;
-}
-
-body::Pose start_pose(const model::Params& p, int trial, Rng& rng) {
-  if (trial == 1) return {p.start1_x, p.start1_y, p.start1_theta};
-  body::Pose s;
-  s.x = rng.uniform(-p.start_x_half, p.start_x_half);
-  s.y = rng.uniform_left_open(p.start_y_min, p.start_y_max);
-  s.theta = rng.uniform(0.0, 2 * std::numbers::pi);
-  return s;
 }
 
 ExperimentResult run_experiment(const model::Params& p, const ExperimentSpec& spec, ExperimentObserver* obs,

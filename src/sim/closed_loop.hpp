@@ -1,9 +1,9 @@
-// The embodied task (paper "Implementation", MODEL_NOTES §1, §8): one experiment = a network
+// The embodied task (paper "Implementation", docs/model.md §N1, §N8): one experiment = a network
 // with new random weights learning over successive trials to find the hidden goal square.
 //
 // Two protocols, chosen by the integrator:
-//   reference (integrator euler, scheme published): the published 10 ms loop of MODEL_NOTES
-//     §8.1 - goal test, timeout test, sonar test, network step on the current pose, decision if
+//   reference (integrator euler, scheme published): the published 10 ms loop of docs/model.md
+//     §N8.1 - goal test, timeout test, sonar test, network step on the current pose, decision if
 //     due, move. The network clock counts 0.01 s per iteration; the body advances
 //     protocol.robot_time_per_iteration per iteration. Trial time = exploration iterations x dt.
 //   continuous (CVODE, or plain Euler): one clock. The body runs ahead to the next decision;
@@ -135,11 +135,7 @@ struct ExperimentResult {
 ExperimentResult run_experiment(const model::Params& p, const ExperimentSpec& spec, ExperimentObserver* obs = nullptr,
                                 const std::atomic<bool>* stop = nullptr);
 
-// The start pose of trial n (1-based) of an experiment (MODEL_NOTES §1).
-body::Pose start_pose(const model::Params& p, int trial, class Rng& rng);
-bool in_goal(const model::Params& p, double x, double y);
-// Goal witness: max(|x - gx|, |y - gy|) - half width (negative inside), 1-Lipschitz in position.
-double goal_witness(const model::Params& p, const body::Pose& pose);
+// The arena, goals, start poses and timeout of each trial: sim/task.hpp.
 body::BodyConfig body_config(const model::Params& p);
 
 }  // namespace revreplay::sim

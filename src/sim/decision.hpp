@@ -1,5 +1,5 @@
 // Target-heading decisions (paper "Striatal Action Cells", "Semi-Random Walk Module";
-// MODEL_NOTES §1 and §8.3). Every decision interval:
+// docs/model.md §N1 and §N8.3). Every decision interval:
 //   m = |population vector of y~| (noise-free);
 //   m >= threshold: y = clip(y~ + N(0, sigma^2), 0, 1), target = angle of the population vector of y;
 //   else the semi-random walk: target = heading + U(-noise, noise), y = heading code of the target,

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <sstream>
 
-#include "model/errors.hpp"
+#include "common/errors.hpp"
 #include "model/weight_flow.hpp"
 
 namespace revreplay::sim {

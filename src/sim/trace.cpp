@@ -96,7 +96,7 @@ TraceResult run_published(const model::Network& net, const std::vector<Trajector
       (prev_reward != 0 ? res.reward_seconds : res.explore_seconds) += h;
     }
     prev_reward = r.reward;
-    // Decision after the network step, on the y~ just computed (MODEL_NOTES §8.1).
+    // Decision after the network step, on the y~ just computed (docs/model.md §N8.1).
     if (r.reward == 0 && !st.in_reward()) {
       ++explore_iters;
       if (sample_mode && explore_iters % per_decision == 0) {

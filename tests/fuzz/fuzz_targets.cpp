@@ -12,11 +12,11 @@
 #include <string>
 
 #include "cli/common.hpp"
+#include "common/errors.hpp"
 #include "experiment/runner.hpp"
 #include "experiment/sweep.hpp"
 #include "io/config.hpp"
 #include "io/csv.hpp"
-#include "model/errors.hpp"
 #include "model/params.hpp"
 
 namespace {

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """An independent, deliberately plain implementation of the published 10 ms stepper
-(shared/MODEL_NOTES.md §3), written densely with numpy straight from the notes -- no shared code
-with the C++ stepper. It generates the golden trace that tests/unit/integrate_published_test.cpp
+(docs/model.md §N3, from the design notes' §3), written densely with numpy straight from that
+specification -- no shared code with the C++ stepper. It generates the golden trace that tests/unit/integrate_published_test.cpp
 compares the C++ stepper against (to 1e-12 relative).
 
 usage: published_oracle.py OUTDIR   (writes trajectory.csv, weights.csv and golden_*.csv)

@@ -16,8 +16,11 @@ say() { echo "install_test: $*" >&2; }
 
 say "copying the source tree"
 mkdir -p "$work/src"
+# (Only files that exist: a file moved or deleted in the working tree but not yet committed is
+# still in git's index.)
 (cd "$src" && git ls-files -z -co --exclude-standard 2>/dev/null || find . -type f -not -path './build*' -not -path './.git/*' -print0) |
-  (cd "$src" && xargs -0 cp --parents -t "$work/src")
+  (cd "$src" && while IFS= read -r -d '' f; do if [ -e "$f" ] || [ -L "$f" ]; then printf '%s\0' "$f"; fi; done |
+     xargs -0 cp --parents -t "$work/src")
 say "building (native) and installing to $work/prefix"
 cmake -S "$work/src" -B "$work/build" -DCMAKE_BUILD_TYPE=Release -DREVREPLAY_NATIVE=ON -DBUILD_TESTING=OFF \
   -DREVREPLAY_BENCH=OFF >/dev/null

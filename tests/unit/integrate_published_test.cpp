@@ -1,4 +1,4 @@
-// The published stepper (MODEL_NOTES §3): hand-computed first iterations, and a golden trace
+// The published stepper (docs/model.md §N3): hand-computed first iterations, and a golden trace
 // from an independent dense numpy implementation (tests/golden/published_oracle.py), to 1e-12.
 #include <gtest/gtest.h>
 

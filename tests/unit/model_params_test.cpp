@@ -4,8 +4,8 @@
 #include <numbers>
 #include <set>
 
+#include "common/errors.hpp"
 #include "io/config.hpp"
-#include "model/errors.hpp"
 #include "model/params.hpp"
 #include "test_support.hpp"
 

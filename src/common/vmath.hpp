@@ -12,7 +12,7 @@
 #include <cstring>
 #include <limits>
 
-namespace revreplay::model {
+namespace revreplay::common {
 
 #pragma omp declare simd notinbranch
 inline double vexp(double x) {
@@ -53,4 +53,4 @@ inline double vexp(double x) {
 #pragma omp declare simd notinbranch
 inline double vlogistic(double a) { return 1.0 / (1.0 + vexp(-a)); }
 
-}  // namespace revreplay::model
+}  // namespace revreplay::common

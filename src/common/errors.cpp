@@ -1,4 +1,4 @@
-#include "model/errors.hpp"
+#include "common/errors.hpp"
 
 #include <cstdio>
 

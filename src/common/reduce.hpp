@@ -7,7 +7,7 @@
 
 #include <cstddef>
 
-namespace revreplay::model {
+namespace revreplay::common {
 
 // sum_i f(i) for i in [0, n)
 template <class I, class F>
@@ -22,4 +22,4 @@ inline double fixed_sum(I n, F f) {
   return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7])) + tail;
 }
 
-}  // namespace revreplay::model
+}  // namespace revreplay::common
