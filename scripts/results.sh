@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Every sweep behind docs/results.md and docs/validation.md, their figures, and both reports.
-# Fast engine, 2 threads: about 25 minutes on a 2-core machine (the wall time of each sweep is
+# Fast engine, 2 threads: about 16 minutes on a 2-core machine (the wall time of each sweep is
 # recorded in the report). Every output directory is replaced (--force); RESUME=1 continues an
 # interrupted regeneration instead (refused, with the differing key, if the configuration or the
 # binary changed since).

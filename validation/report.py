@@ -41,7 +41,8 @@ def main(v):
         info = json.load(open(os.path.join(d, "accuracy.json")))
         w("## 1. Accuracy, %s preset\n" % preset)
         man = json.load(open(os.path.join(d, "manifest.json")))
-        path = os.path.relpath(man["trajectory"], ROOT) if os.path.isabs(man["trajectory"]) else man["trajectory"]
+        traj = man.get("inputs", {}).get("trajectory") or man["trajectory"]  # (inputs: since 0.2.0)
+        path = os.path.relpath(traj, ROOT) if os.path.isabs(traj) else traj
         events = ", ".join(["a wall hit at %.2f s" % t for t in info["wall_onsets_s"]] +
                            ["a goal arrival at %.2f s" % t for t in info["reward_onsets_s"]] +
                            ["a new start (pose jump) at %.2f s" % t for t in info["pose_jumps_s"]])
