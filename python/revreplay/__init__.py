@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 
 import numpy as np
 
@@ -123,16 +122,7 @@ def trace(trajectory, weights=None, preset: str = "reference", integrator: str |
 
 
 def _threads(threads):
-    if threads is not None:
-        return int(threads)
-    n = len(os.sched_getaffinity(0))
-    slurm = os.environ.get("SLURM_CPUS_PER_TASK")
-    if slurm:
-        try:
-            n = min(n, int(slurm))
-        except ValueError:
-            raise ValueError(f"SLURM_CPUS_PER_TASK='{slurm}' is not a whole number in [1, 1024]") from None
-    return max(1, n)
+    return int(threads) if threads is not None else _core.default_threads()
 
 
 def run(preset: str = "reference", replay: bool | None = None, tau_e: float | None = None,

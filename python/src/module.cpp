@@ -16,6 +16,7 @@
 #include <cmath>
 #include <condition_variable>
 #include <exception>
+#include <iterator>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -23,6 +24,7 @@
 #include <vector>
 
 #include "common/errors.hpp"
+#include "common/threads.hpp"
 #include "io/config.hpp"
 #include "io/csv.hpp"
 #include "io/manifest.hpp"
@@ -42,10 +44,7 @@ namespace {
 
 // Parameters from a preset and "key=value" overrides, with the command line's messages.
 model::Params resolve(const std::string& preset, const std::vector<std::string>& overrides) {
-  io::ResolvedConfig rc = io::resolve(preset, {}, false);
-  for (const auto& o : overrides) io::apply_override(rc.params, o, "override '" + o + "'");
-  model::validate(rc.params);
-  return rc.params;
+  return io::resolve(preset, overrides).params;
 }
 
 std::string params_json(const std::string& preset, const std::vector<std::string>& overrides) {
@@ -253,6 +252,26 @@ py::dict trace(const std::string& preset, const std::vector<std::string>& overri
 
 // ---- run -------------------------------------------------------------------------------------
 
+// The columns of trials.csv (experiment/runner.cpp trials_header), for run's DataFrame and
+// MazeEnv's trial record. Every integer field fits a double exactly.
+struct TrialColumn {
+  const char* name;
+  bool integer;
+  double (*get)(const sim::TrialRecord&);
+};
+constexpr TrialColumn kTrialColumns[] = {
+    {"experiment", true, [](const sim::TrialRecord& r) { return double(r.experiment); }},
+    {"trial", true, [](const sim::TrialRecord& r) { return double(r.trial); }},
+    {"time_to_goal_s", false, [](const sim::TrialRecord& r) { return r.time_to_goal; }},
+    {"timed_out", true, [](const sim::TrialRecord& r) { return r.timed_out ? 1.0 : 0.0; }},
+    {"wall_hits", true, [](const sim::TrialRecord& r) { return double(r.wall_hits); }},
+    {"random_walk_fraction", false, [](const sim::TrialRecord& r) { return r.random_walk_fraction; }},
+    {"mean_action_magnitude", false, [](const sim::TrialRecord& r) { return r.mean_action_magnitude; }},
+    {"replays", true, [](const sim::TrialRecord& r) { return double(r.replays); }},
+    {"robot_time_s", false, [](const sim::TrialRecord& r) { return r.robot_time; }},
+    {"pinned_s", false, [](const sim::TrialRecord& r) { return r.pinned_s; }},
+};
+
 struct ActivityRecorder final : sim::ExperimentObserver {
   double dt = 0;
   std::vector<std::int32_t> trial, reward, ev_trial;
@@ -342,36 +361,19 @@ py::dict run(const std::string& preset, const std::vector<std::string>& override
   for (auto& th : pool) th.join();
   if (!ok) throw py::error_already_set();
   if (fatal) std::rethrow_exception(fatal);
-  std::vector<std::int64_t> experiment, trial, timed_out, walls, replays;
-  std::vector<double> ttg, rwf, mam, robot, pinned;
+  std::vector<std::vector<double>> values(std::size(kTrialColumns));
   py::list failed, activity;
   for (std::size_t k = 0; k < n; ++k) {
     if (!failures[k].empty()) failed.append(py::make_tuple(int(k), failures[k]));
-    for (const auto& r : results[k].trials) {
-      experiment.push_back(r.experiment);
-      trial.push_back(r.trial);
-      ttg.push_back(r.time_to_goal);
-      timed_out.push_back(r.timed_out ? 1 : 0);
-      walls.push_back(r.wall_hits);
-      rwf.push_back(r.random_walk_fraction);
-      mam.push_back(r.mean_action_magnitude);
-      replays.push_back(r.replays);
-      robot.push_back(r.robot_time);
-      pinned.push_back(r.pinned_s);
-    }
+    for (const auto& r : results[k].trials)
+      for (std::size_t c = 0; c < values.size(); ++c) values[c].push_back(kTrialColumns[c].get(r));
     if (record_activity) activity.append(failures[k].empty() ? recorders[k].arrays() : py::dict());
   }
-  py::dict cols;  // the columns of trials.csv, in its order
-  cols["experiment"] = array1(experiment);
-  cols["trial"] = array1(trial);
-  cols["time_to_goal_s"] = array1(ttg);
-  cols["timed_out"] = array1(timed_out);
-  cols["wall_hits"] = array1(walls);
-  cols["random_walk_fraction"] = array1(rwf);
-  cols["mean_action_magnitude"] = array1(mam);
-  cols["replays"] = array1(replays);
-  cols["robot_time_s"] = array1(robot);
-  cols["pinned_s"] = array1(pinned);
+  py::dict cols;  // the columns of trials.csv, in its order (integers as int64, as pandas reads them)
+  for (std::size_t c = 0; c < values.size(); ++c) {
+    if (kTrialColumns[c].integer) cols[kTrialColumns[c].name] = array1(std::vector<std::int64_t>(values[c].begin(), values[c].end()));
+    else cols[kTrialColumns[c].name] = array1(values[c]);
+  }
   py::dict out;
   out["columns"] = cols;
   out["failures"] = failed;
@@ -545,16 +547,11 @@ class Env final : public sim::ExperimentObserver {
       std::copy(rates_.begin(), rates_.end(), r.mutable_data());
       d["rates"] = r;
       py::dict rec;
-      rec["experiment"] = record_.experiment;
-      rec["trial"] = record_.trial;
-      rec["time_to_goal_s"] = record_.time_to_goal;
-      rec["timed_out"] = record_.timed_out ? 1 : 0;
-      rec["wall_hits"] = record_.wall_hits;
-      rec["random_walk_fraction"] = record_.random_walk_fraction;
-      rec["mean_action_magnitude"] = record_.mean_action_magnitude;
-      rec["replays"] = record_.replays;
-      rec["robot_time_s"] = record_.robot_time;
-      rec["pinned_s"] = record_.pinned_s;
+      for (const TrialColumn& c : kTrialColumns) {
+        const double v = c.get(record_);
+        if (c.integer) rec[c.name] = std::int64_t(v);
+        else rec[c.name] = v;
+      }
       d["trial_record"] = rec;
       d["reached_goal"] = reached_goal_;
     }
@@ -599,6 +596,8 @@ PYBIND11_MODULE(_core, m) {
   m.attr("n_place") = kPlace;
   m.attr("n_action") = kAction;
   m.def("params_json", &params_json, py::arg("preset"), py::arg("overrides"));
+  m.def("default_threads", [] { return default_threads().n; },
+        "the CPUs this process may use, capped by SLURM_CPUS_PER_TASK (as the command line)");
   m.def("trace", &trace, py::arg("preset"), py::arg("overrides"), py::arg("trajectory"), py::arg("weights"),
         py::arg("seed"), py::arg("sample_dt"), py::arg("snapshot_at"));
   m.def("run", &run, py::arg("preset"), py::arg("overrides"), py::arg("trials"), py::arg("experiments"), py::arg("seed"),

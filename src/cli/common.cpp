@@ -56,26 +56,6 @@ std::string data_file(const std::string& relative) {
                    "); set REVREPLAY_DATA to the installed share/revreplay, or name the file explicitly");
 }
 
-ThreadCount default_threads() {
-  ThreadCount t;
-  cpu_set_t set;
-  CPU_ZERO(&set);
-  t.n = sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set) : 1;
-  t.n = std::max(1, t.n);
-  t.source = "affinity";
-  if (const char* slurm = std::getenv("SLURM_CPUS_PER_TASK"); slurm && *slurm) {
-    char* end = nullptr;
-    const long v = std::strtol(slurm, &end, 10);
-    if (*end != '\0' || v < 1 || v > 1024)
-      throw InputError("SLURM_CPUS_PER_TASK='" + io::shown(slurm) + "' is not a whole number in [1, 1024]");
-    if (v < t.n) {
-      t.n = int(v);
-      t.source = "SLURM_CPUS_PER_TASK";
-    }
-  }
-  return t;
-}
-
 void add_threads_option(po::options_description& desc) {
   desc.add_options()("threads", po::value<int>(),
                      ("worker threads (default: the CPUs this process may use, capped by SLURM_CPUS_PER_TASK; "

@@ -10,6 +10,7 @@
 #include <atomic>
 #include <memory>
 
+#include "common/threads.hpp"
 #include "io/config.hpp"
 #include "io/integrity.hpp"
 #include "io/manifest.hpp"
@@ -36,15 +37,7 @@ bool parse(int argc, char** argv, const po::options_description& desc, po::varia
 std::string command_line(int argc, char** argv);
 std::vector<std::string> argv_list(int argc, char** argv);
 std::string current_dir();
-// The worker threads by default: the CPUs this process may run on (sched_getaffinity, so
-// `taskset` and cgroup CPU sets count), capped by SLURM_CPUS_PER_TASK when set. `source` says
-// which decided ("affinity", "SLURM_CPUS_PER_TASK").
-struct ThreadCount {
-  int n = 1;
-  std::string source;
-};
-ThreadCount default_threads();
-// Adds --threads N (default: default_threads()).
+// Adds --threads N (default: common/threads.hpp default_threads()).
 void add_threads_option(po::options_description& desc);
 // --threads, range-checked ([1, 1024]); `source` is "--threads" when given.
 ThreadCount threads_option(const po::variables_map& vm);

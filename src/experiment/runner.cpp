@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iostream>
 #include <condition_variable>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <sstream>
@@ -182,19 +183,18 @@ void remove_stale(const std::string& dir, const std::vector<bool>& done) {
 
 std::string part_path(const std::string& dir, int k) { return dir + "/parts/" + part_name(k) + ".csv"; }
 
-void write_activity_cells(const std::string& dir, const model::Params& p) {
+std::vector<double> write_activity_cells(const std::string& dir, const model::Params& p) {
   fs::create_directories(dir);
   const model::Network net(p);
+  std::vector<double> xy(2 * model::kPlace);
   std::string text = "cell,x,y\n";
   for (int j = 0; j < model::kPlace; ++j) {
-    text += std::to_string(j);
-    text += ',';
-    io::append_number(text, net.centre_x(j));
-    text += ',';
-    io::append_number(text, net.centre_y(j));
-    text += '\n';
+    xy[std::size_t(2 * j)] = net.centre_x(j);
+    xy[std::size_t(2 * j + 1)] = net.centre_y(j);
+    text += std::to_string(j) + "," + num(xy[std::size_t(2 * j)]) + "," + num(xy[std::size_t(2 * j + 1)]) + "\n";
   }
   io::write_text(dir + "/cells.csv", text);
+  return xy;
 }
 
 namespace {
@@ -232,9 +232,9 @@ class Recorder final : public sim::ExperimentObserver {
   }
   bool wants_poses() const override { return spec_.record_trajectory; }
   double activity_interval() const override { return spec_.record_activity ? spec_.activity_dt : 0.0; }
-  void activity(const sim::ExperimentSpec& e, int trial, const sim::ActivitySample& a) override {
+  void activity(const sim::ExperimentSpec&, int trial, const sim::ActivitySample& a) override {
     if (spec_.activity_format == ActivityFormat::csv) {
-      if (!act_csv_) act_csv_.emplace(act_dir_ + "/" + part_name(e.index) + ".csv", activity_header());
+      if (!act_csv_) act_csv_.emplace(act_base_ + ".csv", activity_header());
       std::string& l = act_line_;
       l = std::to_string(trial);
       for (double v : {a.t, a.pose.x, a.pose.y, a.pose.theta}) {
@@ -253,20 +253,14 @@ class Recorder final : public sim::ExperimentObserver {
       }
       act_csv_->line(l);
     } else {  // the doubles stream into growing datasets; the integers are written at the end
-      if (!act_h5_) {
-        act_h5_ = std::make_unique<io::H5File>(act_dir_ + "/" + part_name(e.index) + ".h5");
-        act_h5_->create_rows("t");
-        act_h5_->create_rows("pose", 3);
-        act_h5_->create_rows("action", 2);
-        act_h5_->create_rows("rates", model::kPlace);
-      }
+      io::H5File& f = activity_h5();
       act_trial_.push_back(trial);
       act_reward_.push_back(a.reward);
       const double pose[3] = {a.pose.x, a.pose.y, a.pose.theta}, action[2] = {a.action_angle, a.action_magnitude};
-      act_h5_->append_rows("t", &a.t);
-      act_h5_->append_rows("pose", pose);
-      act_h5_->append_rows("action", action);
-      act_h5_->append_rows("rates", a.rates);
+      f.append_rows("t", &a.t);
+      f.append_rows("pose", pose);
+      f.append_rows("action", action);
+      f.append_rows("rates", a.rates);
     }
   }
   void pose(const sim::ExperimentSpec& e, int trial, double t, const body::Pose& q, int reward) override {
@@ -291,39 +285,28 @@ class Recorder final : public sim::ExperimentObserver {
     ev_trial_.push_back(trial);
     ev_t_.push_back(t);
     ev_name_.push_back(name);
-    events_ += std::to_string(trial);
-    events_ += ',';
-    events_ += num(t);
-    events_ += ',';
-    events_ += name;
-    events_ += '\n';
   }
-  // Where activity goes, and the cells' field centres (set before the experiment runs).
-  void set_activity(const std::string& d, const model::Params& p, int experiment) {
-    act_dir_ = d;
+  // Where experiment `experiment`'s activity goes, and the cells' field centres (x, y pairs,
+  // written to cells.csv by run_items), set before the experiment runs.
+  void set_activity(const std::string& dir, int experiment, const std::vector<double>* cells) {
+    act_base_ = dir + "/" + part_name(experiment);
     experiment_ = experiment;
-    if (!spec_.record_activity || spec_.activity_format != ActivityFormat::hdf5) return;
-    const model::Network net(p);
-    cells_.resize(2 * model::kPlace);
-    for (int j = 0; j < model::kPlace; ++j) {
-      cells_[std::size_t(2 * j)] = net.centre_x(j);
-      cells_[std::size_t(2 * j + 1)] = net.centre_y(j);
-    }
+    cells_ = cells;
   }
   void write(const std::string& dir, int k) {
+    const std::string events = events_csv();
     if (spec_.record_activity) {
-      const std::string base = dir + "/activity/" + part_name(k);
       if (spec_.activity_format == ActivityFormat::csv) {
-        if (!act_csv_) act_csv_.emplace(base + ".csv", activity_header());
+        if (!act_csv_) act_csv_.emplace(act_base_ + ".csv", activity_header());
         act_csv_->commit();
-        write_atomic(base + "_events.csv", "trial,t,event\n" + events_);
+        write_atomic(act_base_ + "_events.csv", events);
       } else {
-        write_activity_h5(base + ".h5");
+        write_activity_h5();
       }
     }
     if (spec_.record_trajectory) {
       write_atomic(dir + "/trajectories/" + part_name(k) + ".csv", "trial,t,x,y,theta,reward\n" + traj_);
-      write_atomic(dir + "/trajectories/" + part_name(k) + "_events.csv", "trial,t,event\n" + events_);
+      write_atomic(dir + "/trajectories/" + part_name(k) + "_events.csv", events);
     }
     for (const auto& [n, W] : weights_) {
       char b[64];
@@ -338,20 +321,36 @@ class Recorder final : public sim::ExperimentObserver {
     for (int j = 0; j < model::kPlace; ++j) h += ",r" + std::to_string(j);
     return h;
   }
-  void write_activity_h5(const std::string& path);
+  std::string events_csv() const {
+    std::string text = "trial,t,event\n";
+    for (std::size_t i = 0; i < ev_t_.size(); ++i) text += std::to_string(ev_trial_[i]) + "," + num(ev_t_[i]) + "," + ev_name_[i] + "\n";
+    return text;
+  }
+  // exp_<k>.h5(.tmp), opened with its growing datasets at the first sample (or at the end).
+  io::H5File& activity_h5() {
+    if (!act_h5_) {
+      act_h5_ = std::make_unique<io::H5File>(act_base_ + ".h5");
+      act_h5_->create_rows("t");
+      act_h5_->create_rows("pose", 3);
+      act_h5_->create_rows("action", 2);
+      act_h5_->create_rows("rates", model::kPlace);
+    }
+    return *act_h5_;
+  }
+  void write_activity_h5();
 
   const RunSpec& spec_;
   std::atomic<long>& trials_done_;
-  std::string act_dir_, act_line_;
+  std::string act_base_, act_line_;
   int experiment_ = 0;
-  std::vector<double> cells_;
+  const std::vector<double>* cells_ = nullptr;
   std::optional<io::CsvWriter> act_csv_;  // streamed to exp_<k>.csv.tmp; removed unless committed
   std::unique_ptr<io::H5File> act_h5_;     // streamed to exp_<k>.h5.tmp; removed unless committed
   std::vector<std::int32_t> act_trial_, act_reward_;
   std::vector<std::int32_t> ev_trial_;
   std::vector<double> ev_t_;
   std::vector<std::string> ev_name_;
-  std::string traj_ = "", events_;
+  std::string traj_ = "";
   int explore_trial_ = 0, explore_poses_ = 0;
   std::vector<std::pair<int, std::vector<double>>> weights_;
 };
@@ -360,18 +359,11 @@ class Recorder final : public sim::ExperimentObserver {
 // magnitude), /rates [T, 100], /cells [100, 2] (field centres), /events/{trial,t,name}; the
 // run's description (JSON: command line, build, preset, seed, activity_dt, config) as the root
 // attribute "run", and version, git_revision, experiment and activity_dt.
-void Recorder::write_activity_h5(const std::string& path) {
-  if (!act_h5_) {  // no sample at all (an experiment shorter than one interval)
-    act_h5_ = std::make_unique<io::H5File>(path);
-    act_h5_->create_rows("t");
-    act_h5_->create_rows("pose", 3);
-    act_h5_->create_rows("action", 2);
-    act_h5_->create_rows("rates", model::kPlace);
-  }
-  io::H5File& f = *act_h5_;
+void Recorder::write_activity_h5() {
+  io::H5File& f = activity_h5();
   f.write("trial", act_trial_.data(), act_trial_.size());
   f.write("reward", act_reward_.data(), act_reward_.size());
-  f.write("cells", cells_.data(), model::kPlace, 2);
+  f.write("cells", cells_->data(), model::kPlace, 2);
   f.write("events/trial", ev_trial_.data(), ev_trial_.size());
   f.write("events/t", ev_t_.data(), ev_t_.size());
   f.write_strings("events/name", ev_name_);
@@ -412,11 +404,12 @@ ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::a
   ItemsOutcome out;
   out.trials.assign(items.size(), {});
   out.done.assign(items.size(), false);
+  std::map<std::string, std::vector<double>> cells;  // activity: field centres per directory
   for (const Item& it : items) {
     fs::create_directories(it.dir + "/parts");
     if (it.record_trajectory) fs::create_directories(it.dir + "/trajectories");
     if (it.record_weights) fs::create_directories(it.dir + "/weights");
-    if (it.record_activity) write_activity_cells(it.dir + "/activity", *it.params);
+    if (it.record_activity && !cells.count(it.dir)) cells[it.dir] = write_activity_cells(it.dir + "/activity", *it.params);
   }
   std::atomic<std::size_t> next{0};
   std::atomic<long> trials_done{0};
@@ -437,7 +430,7 @@ ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::a
       rs.activity_format = it.activity_format;
       rs.activity_attrs = it.activity_attrs;
       Recorder rec(rs, trials_done);
-      rec.set_activity(it.dir + "/activity", *it.params, it.spec.index);
+      rec.set_activity(it.dir + "/activity", it.spec.index, it.record_activity ? &cells.at(it.dir) : nullptr);
       try {
         sim::ExperimentResult r = sim::run_experiment(*it.params, it.spec, &rec, &stop);
         if (r.interrupted) break;

@@ -86,8 +86,9 @@ struct ItemsOutcome {
 ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::atomic<bool>& stop, bool quiet,
                        const std::string& label);
 std::string part_path(const std::string& dir, int experiment);
-// DIR/cells.csv: cell,x,y - the place-field centre of every cell (m), for activity files.
-void write_activity_cells(const std::string& dir, const model::Params& p);
+// DIR/cells.csv: cell,x,y - the place-field centre of every cell (m), for activity files;
+// returns the centres as x, y pairs.
+std::vector<double> write_activity_cells(const std::string& dir, const model::Params& p);
 // Reads a finished part: false if absent; InputError (naming file, line, column) if it is not a
 // complete, well-formed part of experiment `experiment` made by the configuration `digest`.
 bool read_part(const std::string& path, int experiment, int trials, const std::string& digest,

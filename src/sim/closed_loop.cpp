@@ -474,14 +474,23 @@ class ContinuousLoop {
   // sample time with the same horizon as without recording, so it interpolates inside its steps
   // and the step sequence (and every result) is unchanged.
   double act_time() const { return double(act_k_) * act_dt_; }
+  // Recording, and the engine has reached the next sample time.
+  bool act_due() const {
+    const double s = act_time();
+    return act_dt_ > 0 && eng_.t() >= s - 1e-12 * std::max(1.0, s);
+  }
+  // The place-cell rates now (in rates_).
+  const double* rates_now() {
+    net_.rate(eng_.state() + net_.layout().I, rates_.data());
+    return rates_.data();
+  }
   void emit_activity(int trial, int reward) {
     ActivitySample a;
     a.t = eng_.t();
     a.pose = path_.pose_at(a.t);
     a.reward = reward;
     const double* yt = eng_.ytilde_now();
-    net_.rate(eng_.state() + net_.layout().I, act_rates_.data());
-    a.rates = act_rates_.data();
+    a.rates = rates_now();
     net_.population_vector(yt, a.action_angle, a.action_magnitude);
     obs_->activity(spec_, trial, a);
     ++act_k_;
@@ -490,10 +499,9 @@ class ContinuousLoop {
   void advance_recording(int trial, double target, int reward) {
     if (!(act_dt_ > 0)) return advance_engine(target);
     while (eng_.t() < target - 1e-12) {
-      const double s = act_time();
-      eng_.advance(std::min(s, target), target);
+      eng_.advance(std::min(act_time(), target), target);
       if (stopped()) return;
-      if (eng_.t() >= s - 1e-12 * std::max(1.0, s)) emit_activity(trial, reward);
+      if (act_due()) emit_activity(trial, reward);
     }
   }
 
@@ -560,8 +568,7 @@ class ContinuousLoop {
       ds.add(d);
       target_ = d.target;
       if (obs_ && obs_->wants_decisions()) {
-        net_.rate(eng_.state() + net_.layout().I, act_rates_.data());
-        target_ = outside_target(*obs_, spec_, trial, {t_, explore, body_->pose(), act_rates_.data(), d.target, d.magnitude, d.random_walk},
+        target_ = outside_target(*obs_, spec_, trial, {t_, explore, body_->pose(), rates_now(), d.target, d.magnitude, d.random_walk},
                                  target_);
       }
       if (p_.exploration_y == model::ExplorationY::sample) eng_.set_held_y(dm_.y());
@@ -596,8 +603,7 @@ class ContinuousLoop {
       const double s = act_dt_ > 0 ? std::min(act_time(), t_end) : t_end;
       eng_.advance(s, t_end);
       if (stopped()) return;
-      if (act_dt_ > 0 && eng_.t() >= act_time() - 1e-12 * std::max(1.0, act_time()))
-        emit_activity(trial, eng_.phase() == Phase::goal ? 1 : 0);
+      if (act_due()) emit_activity(trial, eng_.phase() == Phase::goal ? 1 : 0);
     }
     record_poses(trial, t_on, eng_.t(), 1);
     t_ = eng_.t();
@@ -647,7 +653,7 @@ class ContinuousLoop {
   double last_pose_t_ = -1;
   double act_dt_ = 0;  // activity interval (0: not recording)
   long act_k_ = 1;     // next sample: act_k_ * act_dt_
-  std::array<double, model::kPlace> act_rates_{};
+  std::array<double, model::kPlace> rates_{};  // rates_now()
   ExperimentResult res_;
 };
 
