@@ -30,6 +30,7 @@ struct BodyConfig {
   double sonar_offset = 0.15;    // m, nose sonar ahead of the axle along the heading
   double sonar_max = 1.0;        // m, readings beyond are reported as sonar_max
   double physics_dt = 0.01;      // s, fixed rigid-body step (ODE body)
+  bool box_contact = false;      // ODE body: the chassis box, not the footprint disc, meets the wall
 };
 
 class Body {

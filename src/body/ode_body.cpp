@@ -132,7 +132,11 @@ class OdeBody final : public Body {
       dGeomSetBody(nose_geom_, chassis_);
       dGeomSetOffsetPosition(nose_geom_, cfg.sonar_offset - kNoseRadius - kChassisX, 0, 0);
     }
-    reach_ = std::max(kFootprintRadius, cfg.sonar_offset) + 0.02;
+    // body.wall_contact = box: the chassis box meets the wall instead of the disc; from the axle
+    // it spans x in [-0.25, 0.15] m, |y| <= 0.08 m, so its rear corners reach 0.2625 m.
+    wall_geom_ = cfg.box_contact ? chassis_geom_ : footprint_geom_;
+    footprint_r_ = cfg.box_contact ? std::hypot(0.5 * kChassisLength - kChassisX, 0.5 * kChassisWidth) : kFootprintRadius;
+    reach_ = std::max(footprint_r_, cfg.sonar_offset) + 0.02;
     caster_geom_ = dCreateSphere(nullptr, kCasterRadius);
     dGeomSetBody(caster_geom_, chassis_);
     dGeomSetOffsetPosition(caster_geom_, kCasterX - kChassisX, 0, kCasterRadius - kChassisZ);
@@ -330,7 +334,7 @@ class OdeBody final : public Body {
     const double R = cfg_.arena_radius;
     const double rn = nose_geom_ != nullptr ? kNoseRadius : 0.0;
     const double k =
-        admissible_scale(pose.x, pose.y, pose.theta, R - kFootprintRadius - kResetClearance,
+        admissible_scale(pose.x, pose.y, pose.theta, R - footprint_r_ - kResetClearance,
                          cfg_.sonar_offset - rn, R - rn - kResetClearance);
     const Pose p{k * pose.x, k * pose.y, pose.theta};
     const double c = std::cos(p.theta), s = std::sin(p.theta);
@@ -468,7 +472,7 @@ class OdeBody final : public Body {
       // Wall segments within reach_ of the axle lie within this angle of its direction.
       const double span = std::asin(std::min(1.0, reach_ / cfg_.arena_radius)) * 1.5 + 0.05;
       const int half = std::min(n_wall_ / 2, static_cast<int>(std::ceil(span / dphi_)) + 1);
-      collide_with_wall(footprint_geom_, chassis_, k0, half);
+      collide_with_wall(wall_geom_, chassis_, k0, half);
       if (nose_geom_ != nullptr) collide_with_wall(nose_geom_, chassis_, k0, half);
     }
     if (dWorldStep(world_, h) == 0) throw std::runtime_error("ODE: dWorldStep failed");
@@ -523,6 +527,8 @@ class OdeBody final : public Body {
   dGeomID chassis_geom_ = nullptr, caster_geom_ = nullptr;
   dGeomID footprint_geom_ = nullptr, nose_geom_ = nullptr;
   double reach_ = 0;  // m, bound on |wall-collision geometry - axle|
+  dGeomID wall_geom_ = nullptr;  // footprint_geom_, or chassis_geom_ with box_contact
+  double footprint_r_ = kFootprintRadius;  // m, radius around the axle that must stay inside
   std::array<dGeomID, 2> wheel_geom_{};
   std::array<dJointID, 2> hinge_{};
   dGeomID ray_ = nullptr;

@@ -139,6 +139,10 @@ std::vector<ParamSpec> build_table() {
       real(&P::timeout, "trial.timeout", 120.0, "s", 0, 1e6, true, "a trial ends unsuccessfully after this much exploration time"),
       real(&P::robot_time_per_iteration, "protocol.robot_time_per_iteration", 0.01, "s", 0, 1, true,
            "reference protocol: robot seconds per 10 ms network iteration (published clock: see docs/model.md §N8.8)"),
+      choice(&P::decision_clock, "protocol.decision_clock", DecisionClock::iterations, {"iterations", "robot"},
+             "reference protocol: decisions every decision.interval of network-iteration time (published) or of robot time (differs when robot_time_per_iteration != numerics.dt)"),
+      choice(&P::reward_motion, "protocol.reward_motion", RewardMotion::stopped, {"stopped", "driving"},
+             "reference protocol: during the reward period the robot stands at the goal (published) or keeps driving towards its target heading, the place input following it (a sensitivity test)"),
       // ---- MiRo-e body (manufacturer's specification)
       real(&P::body_mass, "body.mass", 3.3, "kg", 0, 1e3, true, "chassis mass"),
       real(&P::wheel_track, "body.wheel_track", 0.164, "m", 0, 10, true, "distance between the driven wheels"),
@@ -149,6 +153,8 @@ std::vector<ParamSpec> build_table() {
       real(&P::physics_dt, "body.physics_dt", 0.01, "s", 0, 1, true, "rigid-body physics step (ODE body; 10 ms chosen by measurement, docs/body.md)"),
       choice(&P::body_model, "body.model", BodyModel::ode, {"ode", "kinematic"},
              "robot body: Open Dynamics Engine MiRo-e (default) or a kinematic unicycle (fast sweeps)"),
+      choice(&P::wall_contact, "body.wall_contact", WallContact::disc, {"disc", "box"},
+             "ODE body: the geometry that touches the arena wall, the footprint disc (default) or the 0.40 x 0.16 m chassis box (a sensitivity test; docs/body.md)"),
       // ---- numerics
       choice(&P::integrator, "numerics.integrator", Integrator::cvode, {"cvode", "euler"},
              "CVODE (variable step, default) or fixed-step Euler"),
@@ -258,6 +264,18 @@ void validate(const Params& p) {
   if (p.replay_delay + p.replay_duration > p.reward_duration)
     fail("replay.delay + replay.duration must end within reward.goal_duration");
   if (p.wall_turn_until < p.backup_time) fail("wall.turn_until must be >= wall.backup_time");
+  const bool published_loop = p.integrator == Integrator::euler && p.euler_scheme == EulerScheme::published;
+  // The published stepper has neither of these (they would be silently ignored).
+  if (published_loop && p.wall_network == WallNetwork::running)
+    fail("wall.network = running needs the continuous model (numerics.integrator = cvode, or euler with numerics.euler_scheme = plain): the published loop has only the frozen wall procedure");
+  if (published_loop && p.inhibition)
+    fail("inhibition.enabled = true needs the continuous model (numerics.integrator = cvode, or euler with numerics.euler_scheme = plain): the published stepper has no global inhibition");
+  if (!published_loop && p.decision_clock != DecisionClock::iterations)
+    fail("protocol.decision_clock = robot applies to the published loop only (numerics.integrator = euler, numerics.euler_scheme = published); the continuous protocol has one clock");
+  if (!published_loop && p.reward_motion != RewardMotion::stopped)
+    fail("protocol.reward_motion = driving applies to the published loop only (numerics.integrator = euler, numerics.euler_scheme = published)");
+  if (p.body_model != BodyModel::ode && p.wall_contact != WallContact::disc)
+    fail("body.wall_contact = box needs body.model = ode (the kinematic body's footprint is a disc)");
   if (p.task_kind == TaskKind::reversal) {
     const double cx = std::fabs(p.goal_moved_x) + p.goal_half_width, cy = std::fabs(p.goal_moved_y) + p.goal_half_width;
     if (std::hypot(cx, cy) >= p.arena_radius)

@@ -41,6 +41,14 @@ enum class TrialReset { psi_elig, all };
 enum class RecurrentNorm { row_sum8, unit };
 // Euler flavour: the published stepper (docs/model.md §N3) or plain explicit Euler on the RHS.
 enum class EulerScheme { published, plain };
+// Published loop: decisions every decision.interval of network-iteration time (published) or of
+// robot time (differs only when protocol.robot_time_per_iteration != numerics.dt).
+enum class DecisionClock { iterations, robot };
+// Published loop: the robot during the reward period, stopped at the goal (published) or still
+// driving towards its target heading (the place input follows it).
+enum class RewardMotion { stopped, driving };
+// ODE body: what touches the arena wall, the footprint disc (default) or the chassis box.
+enum class WallContact { disc, box };
 enum class Integrator { cvode, euler };
 enum class BodyModel { ode, kinematic };
 enum class TaskKind { water_maze, reversal };
@@ -83,10 +91,13 @@ struct Params {
   double walk_noise, walk_min_gap;
   double sonar_threshold, backup_speed, backup_time, wall_turn_rate, wall_turn_until;
   double timeout, robot_time_per_iteration;
+  DecisionClock decision_clock;
+  RewardMotion reward_motion;
   // --- robot body (MiRo-e) ---
   double body_mass, wheel_track, wheel_diameter, max_wheel_speed, sonar_offset, sonar_max;
   double physics_dt;
   BodyModel body_model;
+  WallContact wall_contact;
   // --- numerics ---
   Integrator integrator;
   EulerScheme euler_scheme;

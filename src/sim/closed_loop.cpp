@@ -147,7 +147,12 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
   auto body = make_body(p);
   const Manoeuvre man(p);
   const double dt = p.dt, rdt = p.robot_time_per_iteration;
-  const long per_decision = std::max(1L, std::lround(p.decision_interval / dt));
+  // Decisions every decision.interval of network-iteration time (published) or of robot time
+  // (protocol.decision_clock); each iteration advances dt of the one and rdt of the other.
+  const bool robot_decisions = p.decision_clock == model::DecisionClock::robot;
+  const double decision_dt = robot_decisions ? rdt : dt;
+  const long per_decision = std::max(1L, std::lround(p.decision_interval / decision_dt));
+  const bool drive_at_goal = p.reward_motion == model::RewardMotion::driving;
   const Task task(p);
   const long timeout_iters = std::lround(task.timeout() / dt);
   const bool sample_mode = p.exploration_y == model::ExplorationY::sample;
@@ -204,15 +209,21 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
       }
       const body::Pose q = body->pose();
       if (task.in_goal(trial, q.x, q.y)) {  // goal test (wins over a wall)
-        body->command(0, 0);
+        if (!drive_at_goal) body->command(0, 0);
         if (obs) obs->event(spec, trial, robot_clock, "goal");
+        body::Pose r = q;  // the robot's pose through the reward period
         do {
-          const integrate::StepEvents ev = st.step(q.x, q.y, q.theta, +1);
+          const integrate::StepEvents ev = st.step(r.x, r.y, r.theta, +1);
           if (ev.injection_start) ++rec.replays;
           step_events(trial, robot_clock, ev);
           robot_clock += rdt;
-          if (poses) obs->pose(spec, trial, robot_clock, q, 1);
-          sample(trial, robot_clock, q, 1);
+          if (drive_at_goal) {  // protocol.reward_motion = driving: it keeps its target heading
+            body->command(p.speed, heading_command(p, target, r.theta));
+            body->step(rdt);
+            r = body->pose();
+          }
+          if (poses) obs->pose(spec, trial, robot_clock, r, 1);
+          sample(trial, robot_clock, r, 1);
         } while (st.in_reward() && !(stop && stop->load(std::memory_order_relaxed)));
         if (stop && stop->load(std::memory_order_relaxed)) {  // mid-reward: the trial is not finished
           res.interrupted = true;
@@ -262,7 +273,7 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
       ++it;
       wall_streak = 0;
       if (it % per_decision == 0) {  // decision, on the y~ just computed
-        const Decision d = dm.decide(st.ytilde(), q.theta, double(it) * dt);
+        const Decision d = dm.decide(st.ytilde(), q.theta, double(it) * decision_dt);
         ds.add(d);
         target = d.target;
         if (obs && obs->wants_decisions())
@@ -669,6 +680,7 @@ body::BodyConfig body_config(const model::Params& p) {
   c.sonar_offset = p.sonar_offset;
   c.sonar_max = p.sonar_max;
   c.physics_dt = p.physics_dt;
+  c.box_contact = p.wall_contact == model::WallContact::box;
   return c;
 }
 
