@@ -4,13 +4,20 @@
 #   1. one closed-loop trial (reference preset, kinematic body, published loop) gives a path to
 #      the goal and the initial weights;
 #   2. the path is traced twice (replay on, off) from those weights; 3. the figure.
-# usage: experiments/fig4.sh OUT_DIR
+# usage: experiments/fig4.sh OUT_DIR [fast|default]
+#   fast (the default): kinematic body, the published 10 ms loop and stepper;
+#   default: the design card's engine, ODE body and CVODE for the loop, CVODE for the traces.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-out=${1:?usage: experiments/fig4.sh OUT_DIR}
+out=${1:?usage: experiments/fig4.sh OUT_DIR [fast|default]}
+engine=${2:-fast}
 B=build/revreplay
-common="--tau-e 1 --eta 0.1 --integrator euler"
-$B run --out "$out/loop" --experiments 1 --trials 1 --body kinematic $common --seed 4 --record-trajectory --record-weights --quiet --force
+case $engine in
+  fast) common="--tau-e 1 --eta 0.1 --integrator euler"; body=kinematic ;;
+  default) common="--tau-e 1 --eta 0.1 --integrator cvode"; body=ode ;;
+  *) echo "fig4.sh: engine must be fast or default, not '$engine'" >&2; exit 2 ;;
+esac
+$B run --out "$out/loop" --experiments 1 --trials 1 --body $body $common --seed 4 --record-trajectory --record-weights --quiet --force
 awk -F, 'NR==1{print "t,x,y,theta,reward"} NR>1 && $1==1{print $2","$3","$4","$5","$6}' \
   "$out/loop/trajectories/exp_00000.csv" > "$out/path.csv"
 cp "$out/loop/weights/exp_00000_trial_00.csv" "$out/weights0.csv"

@@ -24,6 +24,12 @@ endif()
 add_test(NAME Configs.ParseWithPythonConfigparser COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/configs_parse.py
          ${PROJECT_SOURCE_DIR})
 
+# The generated sweep files are what experiments/make_studies.py writes; experiments/science.py's
+# statistics and its reading of a real sweep directory.
+add_test(NAME Configs.GeneratedStudiesAreCurrent COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/experiments/make_studies.py --check)
+add_test(NAME Python.ScienceStatistics COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/science_test.py
+         $<TARGET_FILE:revreplay> ${PROJECT_SOURCE_DIR})
+
 # trace --format hdf5: trace.h5 holds the CSVs' numbers to the bit (h5py + numpy).
 add_test(NAME Python.TraceHdf5EqualsCsv COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/trace_hdf5_test.py
          $<TARGET_FILE:revreplay> ${PROJECT_SOURCE_DIR})

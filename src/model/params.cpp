@@ -142,7 +142,7 @@ std::vector<ParamSpec> build_table() {
       choice(&P::decision_clock, "protocol.decision_clock", DecisionClock::iterations, {"iterations", "robot"},
              "reference protocol: decisions every decision.interval of network-iteration time (published) or of robot time (differs when robot_time_per_iteration != numerics.dt)"),
       choice(&P::reward_motion, "protocol.reward_motion", RewardMotion::stopped, {"stopped", "driving"},
-             "reference protocol: during the reward period the robot stands at the goal (published) or keeps driving towards its target heading, the place input following it (a sensitivity test)"),
+             "reference protocol: during the reward period the robot stands at the goal (published) or keeps driving towards its target heading (a sensitivity test; the published update order reads no pose in the reward period, so the network is unchanged)"),
       // ---- MiRo-e body (manufacturer's specification)
       real(&P::body_mass, "body.mass", 3.3, "kg", 0, 1e3, true, "chassis mass"),
       real(&P::wheel_track, "body.wheel_track", 0.164, "m", 0, 10, true, "distance between the driven wheels"),
