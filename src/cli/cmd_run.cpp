@@ -23,9 +23,7 @@ constexpr const char* kUsage =
     "A non-empty DIR is refused unless --resume (its finished experiments are checked to be of this\n"
     "configuration and kept) or --force (it is replaced).";
 
-}  // namespace
-
-int cmd_run(int argc, char** argv) {
+po::options_description run_options() {
   po::options_description desc("run options");
   desc.add_options()
       ("out", po::value<std::string>(), "output directory")
@@ -42,28 +40,22 @@ int cmd_run(int argc, char** argv) {
   add_threads_option(desc);
   add_output_options(desc, true);
   add_model_options(desc);
-  po::variables_map vm;
-  if (!parse(argc, argv, desc, vm, kUsage)) return 0;
-  if (!vm.count("out")) throw InputError("--out is required (see --help)");
-  io::ResolvedConfig rc = [&] {
-    if (!vm.count("body")) return resolve_model(vm);
-    po::variables_map vm2 = vm;  // --body is the shortcut of body.model
-    std::vector<std::string> sets = vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>{};
-    sets.push_back("body.model=" + vm["body"].as<std::string>());
-    vm2.erase("set");
-    vm2.insert({"set", po::variable_value(sets, false)});
-    return resolve_model(vm2);
-  }();
-  experiment::RunSpec spec;
-  spec.params = rc.params;
-  spec.trials = vm["trials"].as<int>();
-  spec.experiments = vm["experiments"].as<int>();
-  spec.seed = vm["seed"].as<unsigned long long>();
-  const ThreadCount threads = threads_option(vm);
-  spec.threads = threads.n;
-  spec.out = vm["out"].as<std::string>();
-  spec.record_trajectory = vm.count("record-trajectory") > 0;
-  spec.record_weights = vm.count("record-weights") > 0;
+  return desc;
+}
+
+// The model options, with --body as the shortcut of --set body.model=...
+io::ResolvedConfig resolve_run_model(const po::variables_map& vm) {
+  if (!vm.count("body")) return resolve_model(vm);
+  po::variables_map vm2 = vm;
+  std::vector<std::string> sets = vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>{};
+  sets.push_back("body.model=" + vm["body"].as<std::string>());
+  vm2.erase("set");
+  vm2.insert({"set", po::variable_value(sets, false)});
+  return resolve_model(vm2);
+}
+
+// --record-activity with its --activity-dt and --format (refused without it).
+void activity_options(const po::variables_map& vm, experiment::RunSpec& spec) {
   spec.record_activity = vm.count("record-activity") > 0;
   if (!spec.record_activity && (vm.count("activity-dt") || vm.count("format")))
     throw InputError(std::string(vm.count("format") ? "--format" : "--activity-dt") + " applies to --record-activity, which is not given");
@@ -78,36 +70,56 @@ int cmd_run(int argc, char** argv) {
     else if (f == "hdf5") spec.activity_format = experiment::ActivityFormat::hdf5;
     else throw InputError("--format '" + io::shown(f) + "' is not one of csv|hdf5");
   }
+}
+
+experiment::RunSpec run_spec(const po::variables_map& vm, const io::ResolvedConfig& rc, const ThreadCount& threads) {
+  experiment::RunSpec spec;
+  spec.params = rc.params;
+  spec.trials = vm["trials"].as<int>();
+  spec.experiments = vm["experiments"].as<int>();
+  spec.seed = vm["seed"].as<unsigned long long>();
+  spec.threads = threads.n;
+  spec.out = vm["out"].as<std::string>();
+  spec.record_trajectory = vm.count("record-trajectory") > 0;
+  spec.record_weights = vm.count("record-weights") > 0;
+  activity_options(vm, spec);
   spec.resume = vm.count("resume") > 0;
   spec.quiet = vm.count("quiet") > 0;
   spec.label = "run: ";
   if (spec.trials < 1 || spec.trials > 100000) throw InputError("--trials " + std::to_string(spec.trials) + " must be in [1, 100000]");
   if (spec.experiments < 1 || spec.experiments > 10000000)
     throw InputError("--experiments " + std::to_string(spec.experiments) + " must be in [1, 10000000]");
-  io::Json inputs;
-  add_model_input_digests(vm, inputs);
-  if (spec.record_activity) {  // the HDF5 activity files carry what the manifest will say
-    io::Json a;
-    a.str("tool", "revreplay").str("command_line", command_line(argc, argv)).raw("build", io::build_info_json())
-        .str("preset", rc.preset).integer("seed", static_cast<long long>(spec.seed))
-        .num("activity_dt", spec.activity_dt).raw("config", io::params_json(rc.params));
-    spec.activity_attrs = a.dump();
-  }
-  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, true);
-  dir->keep_on_failure();  // finished experiments stay for --resume
+  return spec;
+}
 
-  const std::atomic<bool>& stop = interrupt_flag();
-  const std::string started = io::now_utc();
-  const experiment::RunOutcome o = experiment::run_experiments(spec, stop);
-  experiment::write_trials(spec.out, o);
+// The HDF5 activity files carry what the manifest will say.
+std::string activity_attributes(int argc, char** argv, const io::ResolvedConfig& rc, const experiment::RunSpec& spec) {
+  io::Json a;
+  a.str("tool", "revreplay").str("command_line", command_line(argc, argv)).raw("build", io::build_info_json())
+      .str("preset", rc.preset).integer("seed", static_cast<long long>(spec.seed))
+      .num("activity_dt", spec.activity_dt).raw("config", io::params_json(rc.params));
+  return a.dump();
+}
 
+struct RunManifest {
+  int argc;
+  char** argv;
+  const io::ResolvedConfig& rc;
+  const experiment::RunSpec& spec;
+  const ThreadCount& threads;
+  const io::Json& inputs;
+  const std::string& started;
+};
+
+std::string run_manifest(const RunManifest& r, const experiment::RunOutcome& o) {
+  const experiment::RunSpec& spec = r.spec;
   io::Json overrides;
-  for (const auto& [k, v] : rc.overrides) overrides.str(k, v);
+  for (const auto& [k, v] : r.rc.overrides) overrides.str(k, v);
   io::Json run;
   run.integer("experiments", spec.experiments)
       .integer("trials", spec.trials)
       .integer("threads", spec.threads)
-      .str("threads_from", threads.source)
+      .str("threads_from", r.threads.source)
       .integer("completed", o.completed)
       .integer("resumed", o.resumed)
       .integer("failed", long(o.failures.size()))
@@ -119,26 +131,53 @@ int cmd_run(int argc, char** argv) {
   io::Json m;
   m.str("tool", "revreplay")
       .str("command", "run")
-      .str("command_line", command_line(argc, argv))
-      .strings("argv", argv_list(argc, argv))
+      .str("command_line", command_line(r.argc, r.argv))
+      .strings("argv", argv_list(r.argc, r.argv))
       .str("cwd", current_dir())
-      .str("started_at", started)
+      .str("started_at", r.started)
       .raw("build", io::build_info_json())
-      .str("preset", rc.preset)
+      .str("preset", r.rc.preset)
       .raw("overrides", overrides.dump())
       .integer("seed", static_cast<long long>(spec.seed))
-      .raw("inputs", inputs.dump())
+      .raw("inputs", r.inputs.dump())
       .str("config_sha256", experiment::run_provenance(spec).digest)
-      .raw("config", io::params_json(rc.params))
+      .raw("config", io::params_json(r.rc.params))
       .raw("run", run.dump())
       .strings("files", spec.record_activity ? std::vector<std::string>{"trials.csv", "parts/", "provenance.json", "activity/"}
                                              : std::vector<std::string>{"trials.csv", "parts/", "provenance.json"});
-  io::write_text(spec.out + "/manifest.json", m.dump() + "\n");
+  return m.dump() + "\n";
+}
+
+void print_outcome(const experiment::RunSpec& spec, const experiment::RunOutcome& o) {
   std::cerr << "run: " << o.completed << "/" << spec.experiments << " experiments (" << o.resumed << " resumed), "
             << o.simulated_seconds << " s simulated in " << o.wall_seconds << " s";
   if (!o.failures.empty()) std::cerr << ", " << o.failures.size() << " failed (failures.csv)";
   if (o.interrupted) std::cerr << ", interrupted";
   std::cerr << ", wrote " << spec.out << "\n";
+}
+
+}  // namespace
+
+int cmd_run(int argc, char** argv) {
+  po::options_description desc = run_options();
+  po::variables_map vm;
+  if (!parse(argc, argv, desc, vm, kUsage)) return 0;
+  if (!vm.count("out")) throw InputError("--out is required (see --help)");
+  const io::ResolvedConfig rc = resolve_run_model(vm);
+  const ThreadCount threads = threads_option(vm);
+  experiment::RunSpec spec = run_spec(vm, rc, threads);
+  io::Json inputs;
+  add_model_input_digests(vm, inputs);
+  if (spec.record_activity) spec.activity_attrs = activity_attributes(argc, argv, rc, spec);
+  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, true);
+  dir->keep_on_failure();  // finished experiments stay for --resume
+
+  const std::atomic<bool>& stop = interrupt_flag();
+  const std::string started = io::now_utc();
+  const experiment::RunOutcome o = experiment::run_experiments(spec, stop);
+  experiment::write_trials(spec.out, o);
+  io::write_text(spec.out + "/manifest.json", run_manifest({argc, argv, rc, spec, threads, inputs, started}, o));
+  print_outcome(spec, o);
   if (o.interrupted) return 128 + (experiment::interrupt_signal() ? experiment::interrupt_signal() : SIGINT);
   dir->commit();
   return o.failures.empty() ? 0 : 3;

@@ -167,9 +167,7 @@ class Hdf5Sink final : public sim::TraceSink {
   std::vector<std::string> event_name_;
 };
 
-}  // namespace
-
-int cmd_trace(int argc, char** argv) {
+po::options_description trace_options() {
   po::options_description desc("trace options");
   desc.add_options()
       ("trajectory", po::value<std::string>(), "trajectory CSV (t,x,y,theta,reward)")
@@ -183,6 +181,131 @@ int cmd_trace(int argc, char** argv) {
        "csv (one file per quantity) or hdf5 (one compressed file, trace.h5, with the same numbers)");
   add_output_options(desc, false);
   add_model_options(desc);
+  return desc;
+}
+
+// --snapshot-at: the times (each within the trajectory, none twice) and their tokens as given.
+std::vector<std::string> snapshot_times(const po::variables_map& vm, const std::vector<sim::TrajectoryRow>& rows,
+                                        sim::TraceSpec& spec) {
+  std::vector<std::string> tokens;
+  if (!vm.count("snapshot-at")) return tokens;
+  spec.snapshot_times = parse_number_list(vm["snapshot-at"].as<std::string>(), "snapshot-at", &tokens);
+  std::set<std::string> unique;
+  for (std::size_t k = 0; k < tokens.size(); ++k) {
+    if (spec.snapshot_times[k] < rows.front().t)
+      throw InputError("--snapshot-at " + tokens[k] + " is before the first sample (t = " + std::to_string(rows.front().t) + ")");
+    if (!unique.insert(tokens[k]).second) throw InputError("--snapshot-at " + tokens[k] + " is given twice");
+  }
+  return tokens;
+}
+
+// What the recordings will take: one row of 745 numbers per sample (~21 bytes each as text, at
+// most 8 in HDF5 before compression); refused above --max-output-gb.
+void check_output_size(const po::variables_map& vm, const model::Params& p, const std::vector<sim::TrajectoryRow>& rows,
+                       double sample_dt, bool hdf5) {
+  const double span = rows.back().t - rows.front().t;
+  const bool published = p.integrator == model::Integrator::euler && p.euler_scheme == model::EulerScheme::published;
+  double samples = std::floor(span / sample_dt) + 1;
+  if (published) samples = std::min(samples, double(rows.size()));
+  const double per_row = (6.0 * model::kPlace + 2.0 * model::kAction + 1.0) * (hdf5 ? 8.0 : 21.0);
+  const double bytes = samples * per_row;
+  const double limit = vm["max-output-gb"].as<double>();
+  if (!(limit > 0)) throw InputError("--max-output-gb must be > 0");
+  if (bytes > limit * 1e9) {
+    const double dt_needed = span / std::max(1.0, limit * 1e9 / per_row);
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "the recordings would take about %.1f GB (%.0f samples); raise --sample-dt to at least %.3g s, or "
+                  "--max-output-gb", bytes / 1e9, samples, dt_needed);
+    throw InputError(buf);
+  }
+}
+
+// The recordings' sink: CSV files or one HDF5 file; each removes its .tmp files unless committed.
+struct Sinks {
+  std::unique_ptr<CsvSink> csv;
+  std::unique_ptr<io::H5File> h5;
+  std::unique_ptr<Hdf5Sink> h5sink;
+  sim::TraceSink* sink = nullptr;
+  Sinks(bool hdf5, const std::string& out, const std::vector<std::string>& tokens) {
+    if (hdf5) {
+      h5 = std::make_unique<io::H5File>(out + "/trace.h5");
+      h5sink = std::make_unique<Hdf5Sink>(*h5, tokens);
+      sink = h5sink.get();
+    } else {
+      csv = std::make_unique<CsvSink>(out, tokens);
+      sink = csv.get();
+    }
+  }
+  void finish(const std::string& out, const sim::TraceResult& res) {
+    if (h5sink) {
+      h5sink->finish(res.W_final.data(), res.e_final.data());
+    } else {
+      io::write_matrix(out + "/weights_final.csv", res.W_final.data());
+      io::write_matrix(out + "/elig_final.csv", res.e_final.data());
+      csv->commit();
+    }
+  }
+  std::vector<std::string> files() const {
+    if (h5) return {"trace.h5"};
+    std::vector<std::string> f = {"rates.csv", "currents.csv", "psi.csv", "stp_d.csv", "stp_f.csv",
+                                  "place_input.csv", "action_mean.csv", "action.csv", "weights_final.csv",
+                                  "elig_final.csv", "events.csv"};
+    for (const auto& s : csv->snapshot_files()) f.push_back(s);
+    return f;
+  }
+};
+
+struct TraceManifest {
+  int argc;
+  char** argv;
+  const io::ResolvedConfig& rc;
+  std::uint64_t seed;
+  const io::Json& inputs;
+  const std::vector<std::string>& tokens;
+  const sim::TraceSpec& spec;
+};
+
+std::string trace_manifest(const TraceManifest& r, const sim::TraceResult& res, double simulated, double wall,
+                           const std::vector<std::string>& files) {
+  io::Json overrides;
+  for (const auto& [k, v] : r.rc.overrides) overrides.str(k, v);
+  io::Json run;
+  run.str("integrator", res.integrator)
+      .raw("integrator_stats", io::stats_json(res.stats))
+      .integer("samples", res.samples)
+      .integer("pose_jumps", res.pose_jumps)
+      .num("sample_dt", r.spec.sample_dt)
+      .num("simulated_seconds", simulated)
+      .num("exploration_seconds", res.explore_seconds)
+      .num("reward_seconds", res.reward_seconds)
+      .num("exploration_wall_seconds", res.explore_wall)
+      .num("reward_wall_seconds", res.reward_wall)
+      .num("wall_seconds", wall)
+      .num("real_time_factor", wall > 0 ? simulated / wall : 0);
+  io::Json m;
+  m.str("tool", "revreplay")
+      .str("command", "trace")
+      .str("command_line", command_line(r.argc, r.argv))
+      .strings("argv", argv_list(r.argc, r.argv))
+      .str("cwd", current_dir())
+      .str("started_at", io::now_utc())
+      .raw("build", io::build_info_json())
+      .str("preset", r.rc.preset)
+      .raw("overrides", overrides.dump())
+      .integer("seed", static_cast<long long>(r.seed))
+      .raw("inputs", r.inputs.dump())
+      .strings("snapshot_at", r.tokens)
+      .raw("config", io::params_json(r.rc.params))
+      .raw("run", run.dump())
+      .strings("files", files);
+  return m.dump() + "\n";
+}
+
+}  // namespace
+
+int cmd_trace(int argc, char** argv) {
+  po::options_description desc = trace_options();
   po::variables_map vm;
   if (!parse(argc, argv, desc, vm, kUsage)) return 0;
 
@@ -198,50 +321,15 @@ int cmd_trace(int argc, char** argv) {
   const std::vector<sim::TrajectoryRow> rows = io::read_trajectory(traj_path);
   const model::Network net(rc.params);
   const std::uint64_t seed = vm["seed"].as<unsigned long long>();
-  std::vector<double> W0;
-  std::string weights_source = "seed";
-  if (vm.count("weights")) {
-    weights_source = vm["weights"].as<std::string>();
-    W0 = io::read_weights(weights_source);
-  } else {
-    W0 = sim::random_weights(net, seed);
-  }
+  const std::string weights_source = vm.count("weights") ? vm["weights"].as<std::string>() : "seed";
+  const std::vector<double> W0 = vm.count("weights") ? io::read_weights(weights_source) : sim::random_weights(net, seed);
   sim::TraceSpec spec;
   spec.seed = seed;
   spec.sample_dt = vm["sample-dt"].as<double>();
   if (!(spec.sample_dt > 0) || !std::isfinite(spec.sample_dt))
     throw InputError("--sample-dt value '" + std::to_string(spec.sample_dt) + "' must be > 0");
-  std::vector<std::string> tokens;
-  if (vm.count("snapshot-at")) {
-    spec.snapshot_times = parse_number_list(vm["snapshot-at"].as<std::string>(), "snapshot-at", &tokens);
-    std::set<std::string> unique;
-    for (std::size_t k = 0; k < tokens.size(); ++k) {
-      if (spec.snapshot_times[k] < rows.front().t)
-        throw InputError("--snapshot-at " + tokens[k] + " is before the first sample (t = " +
-                         std::to_string(rows.front().t) + ")");
-      if (!unique.insert(tokens[k]).second) throw InputError("--snapshot-at " + tokens[k] + " is given twice");
-    }
-  }
-  // What the recordings will take: one row of 745 numbers per sample (~21 bytes each as text,
-  // at most 8 in HDF5 before compression).
-  {
-    const double span = rows.back().t - rows.front().t;
-    const bool published = rc.params.integrator == model::Integrator::euler && rc.params.euler_scheme == model::EulerScheme::published;
-    double samples = std::floor(span / spec.sample_dt) + 1;
-    if (published) samples = std::min(samples, double(rows.size()));
-    const double per_number = hdf5 ? 8.0 : 21.0;
-    const double bytes = samples * (6.0 * model::kPlace + 2.0 * model::kAction + 1.0) * per_number;
-    const double limit = vm["max-output-gb"].as<double>();
-    if (!(limit > 0)) throw InputError("--max-output-gb must be > 0");
-    if (bytes > limit * 1e9) {
-      const double dt_needed = span / std::max(1.0, limit * 1e9 / ((6.0 * model::kPlace + 2.0 * model::kAction + 1.0) * per_number));
-      char buf[256];
-      std::snprintf(buf, sizeof buf,
-                    "the recordings would take about %.1f GB (%.0f samples); raise --sample-dt to at least %.3g s, or "
-                    "--max-output-gb", bytes / 1e9, samples, dt_needed);
-      throw InputError(buf);
-    }
-  }
+  const std::vector<std::string> tokens = snapshot_times(vm, rows, spec);
+  check_output_size(vm, rc.params, rows, spec.sample_dt, hdf5);
   io::Json inputs;
   inputs.str("trajectory", traj_path).str("trajectory_sha256", io::file_sha256(traj_path, "--trajectory")).integer("rows", long(rows.size()));
   inputs.str("weights", weights_source);
@@ -253,79 +341,21 @@ int cmd_trace(int argc, char** argv) {
   // ---- run
   spec.stop = &interrupt_flag();
   const auto started = std::chrono::steady_clock::now();
-  // One of the two sinks; each removes its .tmp files unless committed (an error, an interrupt).
-  std::unique_ptr<CsvSink> csv;
-  std::unique_ptr<io::H5File> h5;
-  std::unique_ptr<Hdf5Sink> h5sink;
-  sim::TraceSink* sink = nullptr;
-  if (hdf5) {
-    h5 = std::make_unique<io::H5File>(out + "/trace.h5");
-    h5sink = std::make_unique<Hdf5Sink>(*h5, tokens);
-    sink = h5sink.get();
-  } else {
-    csv = std::make_unique<CsvSink>(out, tokens);
-    sink = csv.get();
-  }
-  const sim::TraceResult res = sim::run_trace(net, rows, W0.data(), spec, *sink);
+  Sinks sinks(hdf5, out, tokens);
+  const sim::TraceResult res = sim::run_trace(net, rows, W0.data(), spec, *sinks.sink);
   if (res.interrupted) throw_if_interrupted();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   check_matrix(rows.back().t, "W", res.W_final.data());
   check_matrix(rows.back().t, "e", res.e_final.data());
-  if (hdf5) {
-    h5sink->finish(res.W_final.data(), res.e_final.data());
-  } else {
-    io::write_matrix(out + "/weights_final.csv", res.W_final.data());
-    io::write_matrix(out + "/elig_final.csv", res.e_final.data());
-    csv->commit();
-  }
+  sinks.finish(out, res);
 
   const double simulated = rows.back().t - rows.front().t;
-  io::Json overrides;
-  for (const auto& [k, v] : rc.overrides) overrides.str(k, v);
-  io::Json run;
-  run.str("integrator", res.integrator)
-      .raw("integrator_stats", io::stats_json(res.stats))
-      .integer("samples", res.samples)
-      .integer("pose_jumps", res.pose_jumps)
-      .num("sample_dt", spec.sample_dt)
-      .num("simulated_seconds", simulated)
-      .num("exploration_seconds", res.explore_seconds)
-      .num("reward_seconds", res.reward_seconds)
-      .num("exploration_wall_seconds", res.explore_wall)
-      .num("reward_wall_seconds", res.reward_wall)
-      .num("wall_seconds", wall)
-      .num("real_time_factor", wall > 0 ? simulated / wall : 0);
-  std::vector<std::string> files;
+  const std::string manifest = trace_manifest({argc, argv, rc, seed, inputs, tokens, spec}, res, simulated, wall, sinks.files());
   if (hdf5) {
-    files = {"trace.h5"};
-  } else {
-    files = {"rates.csv", "currents.csv", "psi.csv", "stp_d.csv", "stp_f.csv",
-             "place_input.csv", "action_mean.csv", "action.csv", "weights_final.csv",
-             "elig_final.csv", "events.csv"};
-    for (const auto& f : csv->snapshot_files()) files.push_back(f);
-  }
-  io::Json m;
-  m.str("tool", "revreplay")
-      .str("command", "trace")
-      .str("command_line", command_line(argc, argv))
-      .strings("argv", argv_list(argc, argv))
-      .str("cwd", current_dir())
-      .str("started_at", io::now_utc())
-      .raw("build", io::build_info_json())
-      .str("preset", rc.preset)
-      .raw("overrides", overrides.dump())
-      .integer("seed", static_cast<long long>(seed))
-      .raw("inputs", inputs.dump())
-      .strings("snapshot_at", tokens)
-      .raw("config", io::params_json(rc.params))
-      .raw("run", run.dump())
-      .strings("files", files);
-  const std::string manifest = m.dump() + "\n";
-  if (hdf5) {
-    h5->attr("manifest", manifest);
-    h5->attr("version", kVersion);
-    h5->attr("git_revision", kGitRevision);
-    h5->commit();
+    sinks.h5->attr("manifest", manifest);
+    sinks.h5->attr("version", kVersion);
+    sinks.h5->attr("git_revision", kGitRevision);
+    sinks.h5->commit();
   }
   io::write_text(out + "/manifest.json", manifest);
   throw_if_interrupted();  // (a signal during the writing)

@@ -60,53 +60,68 @@ SweepConfig read_sweep(const std::string& path, const std::vector<std::string>& 
   return parse_sweep(io::read_file(path, "sweep config"), path, overrides);
 }
 
-SweepConfig parse_sweep(const std::string& text, const std::string& path, const std::vector<std::string>& overrides) {
-  SweepConfig cfg;
-  cfg.path = path;
-  const std::vector<io::IniEntry> entries = io::parse_ini(text, path);
+namespace {
+
+using Settings = std::vector<std::pair<std::string, std::string>>;
+
+// A sweep file's sections, as read: [sweep] into the config, the rest kept with line numbers.
+struct Sections {
   std::vector<std::string> presets = {"reference"};
   std::vector<io::IniEntry> sets, grid;
-  std::map<std::string, std::vector<io::IniEntry>> explicit_conditions;
+  std::map<std::string, std::vector<io::IniEntry>> conditions;
   std::vector<std::string> condition_order;
+};
+
+void read_sweep_key(const io::IniEntry& e, const std::string& path, SweepConfig& cfg, Sections& sec) {
+  const std::string at = path + ":" + std::to_string(e.line);
+  const std::string k = e.key.substr(6);
+  if (k == "name") cfg.name = e.value;
+  else if (k == "presets") sec.presets = split_list(e.value);
+  else if (k == "experiments") cfg.experiments = to_int(e, path, 1, 10000000);
+  else if (k == "trials") cfg.trials = to_int(e, path, 1, 100000);
+  else if (k == "seed") cfg.seed = std::uint64_t(to_int(e, path, 0, 2147483647));
+  else if (k == "paired") {
+    if (e.value != "true" && e.value != "false")
+      throw InputError(at + ": key 'sweep.paired' value '" + io::shown(e.value) + "' is not one of true|false");
+    cfg.paired = e.value == "true";
+  } else {
+    throw InputError(at + ": unknown key '" + io::shown(e.key) + "' (sweep: name, presets, experiments, trials, seed, paired)");
+  }
+}
+
+Sections read_sections(const std::vector<io::IniEntry>& entries, const std::string& path, SweepConfig& cfg) {
+  Sections sec;
   for (const io::IniEntry& e : entries) {
     const std::string at = path + ":" + std::to_string(e.line);
     if (e.key.rfind("sweep.", 0) == 0) {
-      const std::string k = e.key.substr(6);
-      if (k == "name") cfg.name = e.value;
-      else if (k == "presets") presets = split_list(e.value);
-      else if (k == "experiments") cfg.experiments = to_int(e, path, 1, 10000000);
-      else if (k == "trials") cfg.trials = to_int(e, path, 1, 100000);
-      else if (k == "seed") cfg.seed = std::uint64_t(to_int(e, path, 0, 2147483647));
-      else if (k == "paired") {
-        if (e.value != "true" && e.value != "false")
-          throw InputError(at + ": key 'sweep.paired' value '" + io::shown(e.value) + "' is not one of true|false");
-        cfg.paired = e.value == "true";
-      } else {
-        throw InputError(at + ": unknown key '" + io::shown(e.key) + "' (sweep: name, presets, experiments, trials, seed, paired)");
-      }
+      read_sweep_key(e, path, cfg, sec);
     } else if (e.key.rfind("set.", 0) == 0) {
-      sets.push_back({e.key.substr(4), e.value, e.line});
+      sec.sets.push_back({e.key.substr(4), e.value, e.line});
     } else if (e.key.rfind("grid.", 0) == 0) {
-      grid.push_back({e.key.substr(5), e.value, e.line});
+      sec.grid.push_back({e.key.substr(5), e.value, e.line});
     } else if (e.key.rfind("condition.", 0) == 0) {
       const std::string rest = e.key.substr(10);
       const auto dot = rest.find('.');
       if (dot == std::string::npos) throw InputError(at + ": malformed key '" + io::shown(e.key) + "'");
       const std::string name = rest.substr(0, dot);
-      if (!explicit_conditions.count(name)) condition_order.push_back(name);
-      explicit_conditions[name].push_back({rest.substr(dot + 1), e.value, e.line});
+      if (!sec.conditions.count(name)) sec.condition_order.push_back(name);
+      sec.conditions[name].push_back({rest.substr(dot + 1), e.value, e.line});
     } else {
       throw InputError(at + ": unknown key '" + io::shown(e.key) + "' (sections: [sweep], [set], [grid], [condition.NAME])");
     }
   }
-  if (presets.empty()) throw InputError(path + ": sweep.presets is empty");
-  // A key set in two places would be silently overridden by one of them: refuse.
-  for (const io::IniEntry& g : grid) {
-    for (const io::IniEntry& e : sets)
+  if (sec.presets.empty()) throw InputError(path + ": sweep.presets is empty");
+  return sec;
+}
+
+// A key set in two places would be silently overridden by one of them: refuse.
+void refuse_double_settings(const Sections& sec, const std::string& path, const std::vector<std::string>& overrides) {
+  for (const io::IniEntry& g : sec.grid) {
+    for (const io::IniEntry& e : sec.sets)
       if (e.key == g.key)
         throw InputError(path + ":" + std::to_string(e.line) + ": key '" + e.key + "' is set in [set] and in [grid] (line " +
                          std::to_string(g.line) + ")");
-    for (const auto& [name, es] : explicit_conditions)
+    for (const auto& [name, es] : sec.conditions)
       for (const auto& e : es)
         if (e.key == g.key)
           throw InputError(path + ":" + std::to_string(e.line) + ": key '" + e.key + "' is set in [condition." + name +
@@ -114,30 +129,30 @@ SweepConfig parse_sweep(const std::string& text, const std::string& path, const 
   }
   for (const auto& o : overrides) {
     const std::string key = io::trim_copy(o.substr(0, o.find('=')));
-    for (const io::IniEntry& g : grid)
+    for (const io::IniEntry& g : sec.grid)
       if (g.key == key)
         throw InputError("--set '" + io::shown(o) + "': " + path + ":" + std::to_string(g.line) + " sweeps '" + key +
                          "' in [grid]; a --set would be overridden by the grid");
-    for (const auto& [name, es] : explicit_conditions)
+    for (const auto& [name, es] : sec.conditions)
       for (const auto& e : es)
         if (e.key == key)
           throw InputError("--set '" + io::shown(o) + "': " + path + ":" + std::to_string(e.line) + " sets '" + key +
                            "' in [condition." + name + "]; a --set would be overridden by the condition");
   }
-  {
-    double n = double(presets.size());
-    for (const io::IniEntry& g : grid) n *= double(std::max<std::size_t>(1, split_list(g.value).size()));
-    if (n > 100000) throw InputError(path + ": the grid has " + std::to_string(long(n)) + " conditions (at most 100000)");
-  }
-  // The grid's cartesian product (first key varies slowest), then the explicit conditions.
-  std::vector<std::vector<std::pair<std::string, std::string>>> combos;
-  std::vector<std::string> combo_names;
-  if (!grid.empty()) {
+}
+
+// The grid's cartesian product (first key varies slowest), then the explicit conditions; one
+// unnamed "base" condition when there are neither.
+void combinations(const Sections& sec, const std::string& path, std::vector<Settings>& combos, std::vector<std::string>& names) {
+  double n = double(sec.presets.size());
+  for (const io::IniEntry& g : sec.grid) n *= double(std::max<std::size_t>(1, split_list(g.value).size()));
+  if (n > 100000) throw InputError(path + ": the grid has " + std::to_string(long(n)) + " conditions (at most 100000)");
+  if (!sec.grid.empty()) {
     combos = {{}};
-    for (const io::IniEntry& g : grid) {
+    for (const io::IniEntry& g : sec.grid) {
       const std::vector<std::string> values = split_list(g.value);
       if (values.empty()) throw InputError(path + ":" + std::to_string(g.line) + ": grid key '" + g.key + "' has no values");
-      std::vector<std::vector<std::pair<std::string, std::string>>> next;
+      std::vector<Settings> next;
       for (const auto& c : combos)
         for (const auto& v : values) {
           auto d = c;
@@ -147,61 +162,86 @@ SweepConfig parse_sweep(const std::string& text, const std::string& path, const 
       combos = next;
     }
     for (const auto& c : combos) {
-      std::string n;
-      for (const auto& [k, v] : c) n += (n.empty() ? "" : "__") + k + "=" + v;
-      combo_names.push_back(n);
+      std::string name;
+      for (const auto& [k, v] : c) name += (name.empty() ? "" : "__") + k + "=" + v;
+      names.push_back(name);
     }
   }
-  for (const auto& name : condition_order) {
-    std::vector<std::pair<std::string, std::string>> c;
-    for (const auto& e : explicit_conditions[name]) c.emplace_back(e.key, e.value);
+  for (const auto& name : sec.condition_order) {
+    Settings c;
+    for (const auto& e : sec.conditions.at(name)) c.emplace_back(e.key, e.value);
     combos.push_back(c);
-    combo_names.push_back(name);
+    names.push_back(name);
   }
   if (combos.empty()) {
     combos = {{}};
-    combo_names = {"base"};
+    names = {"base"};
   }
+}
+
+// preset -> [set] -> --set -> the condition's own settings; validated, errors naming the condition.
+model::Params condition_params(const Sections& sec, const std::string& path, const std::vector<std::string>& overrides,
+                               const std::string& preset, const Settings& combo, const std::string& combo_name,
+                               const std::string& cond_name) {
+  io::ResolvedConfig rc = io::resolve(preset, {}, false);
+  for (const auto& e : sec.sets) io::apply_override(rc.params, e.key + "=" + e.value, path + ":" + std::to_string(e.line));
+  for (const auto& o : overrides) io::apply_override(rc.params, o, "--set '" + o + "'");
+  for (const auto& [k, v] : combo) {
+    int line = 0;  // of the grid or condition entry, for messages
+    for (const auto& g : sec.grid)
+      if (g.key == k) line = g.line;
+    for (const auto& [n, es] : sec.conditions)
+      for (const auto& e : es)
+        if (e.key == k && n == combo_name) line = e.line;
+    io::apply_override(rc.params, k + "=" + v, path + ":" + std::to_string(line));
+  }
+  try {
+    model::validate(rc.params);
+  } catch (const InputError& e) {
+    throw InputError(path + ": condition '" + cond_name + "': " + e.what());
+  }
+  return rc.params;
+}
+
+// Structural completeness last, so that a bad line is named first.
+void require_counts(const std::vector<io::IniEntry>& entries, const std::string& path) {
+  bool has_sweep = false, has_experiments = false, has_trials = false;
+  for (const io::IniEntry& e : entries) {
+    has_sweep = has_sweep || e.key.rfind("sweep.", 0) == 0;
+    has_experiments = has_experiments || e.key == "sweep.experiments";
+    has_trials = has_trials || e.key == "sweep.trials";
+  }
+  if (!has_sweep)
+    throw InputError(path + ": no [sweep] section (an empty or foreign file?); a sweep file names at least "
+                     "[sweep] experiments = N and trials = T");
+  if (!has_experiments || !has_trials)
+    throw InputError(path + ": [sweep] must give both experiments and trials (nothing is assumed)");
+}
+
+}  // namespace
+
+SweepConfig parse_sweep(const std::string& text, const std::string& path, const std::vector<std::string>& overrides) {
+  SweepConfig cfg;
+  cfg.path = path;
+  const std::vector<io::IniEntry> entries = io::parse_ini(text, path);
+  const Sections sec = read_sections(entries, path, cfg);
+  refuse_double_settings(sec, path, overrides);
+  std::vector<Settings> combos;
+  std::vector<std::string> combo_names;
+  combinations(sec, path, combos, combo_names);
   std::set<std::string> names;
-  for (const std::string& preset : presets) {
+  for (const std::string& preset : sec.presets) {
     for (std::size_t c = 0; c < combos.size(); ++c) {
       Condition cond;
       cond.preset = preset;
       cond.name = preset + "__" + combo_names[c];
       if (!names.insert(cond.name).second) throw InputError(path + ": condition '" + cond.name + "' appears twice");
-      io::ResolvedConfig rc = io::resolve(preset, {}, false);
-      for (const auto& e : sets) io::apply_override(rc.params, e.key + "=" + e.value, path + ":" + std::to_string(e.line));
-      for (const auto& o : overrides) io::apply_override(rc.params, o, "--set '" + o + "'");
-      // Line numbers of grid / condition entries for messages.
-      for (const auto& [k, v] : combos[c]) {
-        int line = 0;
-        for (const auto& g : grid)
-          if (g.key == k) line = g.line;
-        for (const auto& [n, es] : explicit_conditions)
-          for (const auto& e : es)
-            if (e.key == k && n == combo_names[c]) line = e.line;
-        io::apply_override(rc.params, k + "=" + v, path + ":" + std::to_string(line));
-      }
-      model::validate(rc.params);
+      cond.params = condition_params(sec, path, overrides, preset, combos[c], combo_names[c], cond.name);
       cond.settings = combos[c];
-      cond.params = rc.params;
       cfg.conditions.push_back(cond);
     }
   }
-  // Structural completeness last, so that a bad line is named first.
-  {
-    bool has_sweep = false, has_experiments = false, has_trials = false;
-    for (const io::IniEntry& e : entries) {
-      has_sweep = has_sweep || e.key.rfind("sweep.", 0) == 0;
-      has_experiments = has_experiments || e.key == "sweep.experiments";
-      has_trials = has_trials || e.key == "sweep.trials";
-    }
-    if (!has_sweep)
-      throw InputError(path + ": no [sweep] section (an empty or foreign file?); a sweep file names at least "
-                       "[sweep] experiments = N and trials = T");
-    if (!has_experiments || !has_trials)
-      throw InputError(path + ": [sweep] must give both experiments and trials (nothing is assumed)");
-  }
+  require_counts(entries, path);
   return cfg;
 }
 
