@@ -11,7 +11,15 @@
 
 namespace revreplay::cli {
 
-int cmd_accuracy(int argc, char** argv) {
+namespace {
+
+constexpr const char* kUsage =
+    "usage: revreplay accuracy --out DIR [--preset reference|paper] [--trajectory traj.csv] [--seed N]\n"
+    "                          [--dts ...] [--rtols ...] [--reference-rtol 1e-10]\n\n"
+    "Writes DIR/accuracy.csv (error of every run per state block at the comparison times, wall\n"
+    "time, steps), DIR/accuracy.json (times, fitted orders) and DIR/manifest.json.";
+
+po::options_description accuracy_options() {
   po::options_description desc("accuracy options");
   desc.add_options()
       ("out", po::value<std::string>(), "output directory")
@@ -25,18 +33,10 @@ int cmd_accuracy(int argc, char** argv) {
       ("quiet", "no progress lines");
   add_output_options(desc, false);
   add_model_options(desc);
-  po::variables_map vm;
-  if (!parse(argc, argv, desc, vm,
-             "usage: revreplay accuracy --out DIR [--preset reference|paper] [--trajectory traj.csv] [--seed N]\n"
-             "                          [--dts ...] [--rtols ...] [--reference-rtol 1e-10]\n\n"
-             "Writes DIR/accuracy.csv (error of every run per state block at the comparison times, wall\n"
-             "time, steps), DIR/accuracy.json (times, fitted orders) and DIR/manifest.json."))
-    return 0;
-  if (!vm.count("out")) throw InputError("--out is required (see --help)");
-  const io::ResolvedConfig rc = resolve_model(vm);
-  const std::string traj = vm.count("trajectory") ? vm["trajectory"].as<std::string>()
-                                                   : data_file("validation/trajectories/winding_two_goals.csv");
-  const std::vector<sim::TrajectoryRow> rows = io::read_trajectory(traj);
+  return desc;
+}
+
+experiment::AccuracySpec accuracy_spec(const po::variables_map& vm) {
   experiment::AccuracySpec spec;
   spec.seed = vm["seed"].as<unsigned long long>();
   spec.dts = parse_number_list(vm["dts"].as<std::string>(), "dts");
@@ -48,15 +48,11 @@ int cmd_accuracy(int argc, char** argv) {
   for (double r : spec.rtols)
     if (!(r > 0 && r < 1)) throw InputError("--rtols value " + std::to_string(r) + " must be in (0, 1)");
   if (!(spec.ref_rtol > 0 && spec.ref_rtol < 1e-6)) throw InputError("--reference-rtol must be in (0, 1e-6)");
-  io::Json inputs;
-  inputs.str("trajectory", traj).str("trajectory_sha256", io::file_sha256(traj, "--trajectory"));
-  add_model_input_digests(vm, inputs);
-  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, false);
-  const std::string out = dir->path();
-  spec.stop = &interrupt_flag();
+  return spec;
+}
 
-  const experiment::AccuracyResult r = experiment::run_accuracy(rc.params, rows, spec, !vm.count("quiet"));
-  throw_if_interrupted();
+// accuracy.csv: one row per run, the error of each state block.
+std::string accuracy_csv(const experiment::AccuracyResult& r) {
   std::string csv = "method,value,wall_seconds,steps,rhs_evals";
   for (const char* b : experiment::kBlockNames) {
     csv += ",err_";
@@ -81,7 +77,41 @@ int cmd_accuracy(int argc, char** argv) {
     io::append_number(csv, row.err_dW);
     csv += "\n";
   }
-  io::write_text(out + "/accuracy.csv", csv);
+  return csv;
+}
+
+void print_summary(const experiment::AccuracySpec& spec, const experiment::AccuracyResult& r, const std::string& out) {
+  std::cerr << "accuracy: reference (rtol " << spec.ref_rtol << ") vs rtol " << spec.check_rtol << ": "
+            << r.reference_vs_tighter << "; ";
+  if (std::isfinite(r.euler_order) && std::isfinite(r.published_order))
+    std::cerr << "Euler order " << r.euler_order << " (plain), " << r.published_order << " (published stepper)";
+  else
+    std::cerr << "Euler orders not fitted (they need two --dts <= 0.005 s; null in accuracy.json)";
+  std::cerr << "; wrote " << out << "\n";
+}
+
+}  // namespace
+
+int cmd_accuracy(int argc, char** argv) {
+  po::options_description desc = accuracy_options();
+  po::variables_map vm;
+  if (!parse(argc, argv, desc, vm, kUsage)) return 0;
+  if (!vm.count("out")) throw InputError("--out is required (see --help)");
+  const io::ResolvedConfig rc = resolve_model(vm);
+  const std::string traj = vm.count("trajectory") ? vm["trajectory"].as<std::string>()
+                                                   : data_file("validation/trajectories/winding_two_goals.csv");
+  const std::vector<sim::TrajectoryRow> rows = io::read_trajectory(traj);
+  experiment::AccuracySpec spec = accuracy_spec(vm);
+  io::Json inputs;
+  inputs.str("trajectory", traj).str("trajectory_sha256", io::file_sha256(traj, "--trajectory"));
+  add_model_input_digests(vm, inputs);
+  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, false);
+  const std::string out = dir->path();
+  spec.stop = &interrupt_flag();
+
+  const experiment::AccuracyResult r = experiment::run_accuracy(rc.params, rows, spec, !vm.count("quiet"));
+  throw_if_interrupted();
+  io::write_text(out + "/accuracy.csv", accuracy_csv(r));
   io::Json j;
   j.numbers("comparison_times_s", r.times)
       .numbers("reward_onsets_s", r.reward_onsets)
@@ -107,13 +137,7 @@ int cmd_accuracy(int argc, char** argv) {
   io::write_text(out + "/manifest.json", m.dump() + "\n");
   throw_if_interrupted();
   dir->commit();
-  std::cerr << "accuracy: reference (rtol " << spec.ref_rtol << ") vs rtol " << spec.check_rtol << ": "
-            << r.reference_vs_tighter << "; ";
-  if (std::isfinite(r.euler_order) && std::isfinite(r.published_order))
-    std::cerr << "Euler order " << r.euler_order << " (plain), " << r.published_order << " (published stepper)";
-  else
-    std::cerr << "Euler orders not fitted (they need two --dts <= 0.005 s; null in accuracy.json)";
-  std::cerr << "; wrote " << out << "\n";
+  print_summary(spec, r, out);
   return 0;
 }
 

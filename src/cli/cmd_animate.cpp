@@ -153,9 +153,7 @@ int run_child(const std::vector<std::string>& args, bool from_env) {
   return 1;
 }
 
-}  // namespace
-
-int cmd_animate(int argc, char** argv) {
+po::options_description animate_options() {
   po::options_description desc("animate options");
   desc.add_options()
       ("run", po::value<std::string>(), "the run directory (written by run --record-activity)")
@@ -170,17 +168,11 @@ int cmd_animate(int argc, char** argv) {
       ("from", po::value<double>(), "start of the span, trial time in s (default 0)")
       ("to", po::value<double>(), "end of the span, trial time in s (default: the trial's end)")
       ("dpi", po::value<long long>(), "pixels per inch, [20, 600] (default 100: frames of 800 x 600)");
-  po::variables_map vm;
-  if (!parse(argc, argv, desc, vm, kUsage)) return 0;
+  return desc;
+}
 
-  if (!vm.count("run")) throw InputError("--run is required (see --help)");
-  if (!vm.count("trial")) throw InputError("--trial is required (see --help)");
-  const std::string run = vm["run"].as<std::string>();
-  const long long k = vm["experiment"].as<long long>();
-  const long long trial = vm["trial"].as<long long>();
-  if (k < 0 || k > 99999) throw InputError("--experiment " + std::to_string(k) + " is out of range [0, 99999]");
-  if (trial < 1 || trial > 1000000000LL) throw InputError("--trial " + std::to_string(trial) + " is out of range [1, 1e9]");
-
+// Exactly one of --out, --frame-png, --raster, with the options that belong to it.
+void check_mode(const po::variables_map& vm) {
   int modes = 0;
   std::string mode_names;
   for (const char* m : {"out", "frame-png", "raster"}) {
@@ -202,6 +194,9 @@ int cmd_animate(int argc, char** argv) {
     for (const char* o : {"fps", "speed"})
       if (vm.count(o)) throw InputError(std::string("--") + o + " is for --out (an animation)");
   }
+}
+
+void check_numbers(const po::variables_map& vm) {
   if (vm.count("fps")) finite_in(vm, "fps", 0, 120, true);
   if (vm.count("speed")) finite_in(vm, "speed", 0, 10000, true);
   if (vm.count("at")) finite_in(vm, "at", 0, 1e9, false);
@@ -215,7 +210,10 @@ int cmd_animate(int argc, char** argv) {
     const long long d = vm["dpi"].as<long long>();
     if (d < 20 || d > 600) throw InputError("--dpi " + std::to_string(d) + " is out of range [20, 600]");
   }
+}
 
+// The run directory holds activity for experiment k.
+void check_activity(const std::string& run, long long k) {
   std::error_code ec;
   if (!fs::is_directory(run, ec)) throw InputError("--run: run directory '" + io::shown(run) + "' does not exist");
   const fs::path adir = fs::path(run) / "activity";
@@ -228,6 +226,25 @@ int cmd_animate(int argc, char** argv) {
       !fs::is_regular_file(adir / (std::string(name) + ".h5"), ec))
     throw InputError("--experiment " + std::to_string(k) + ": no activity for experiment " + std::to_string(k) + " in " +
                      io::shown(adir.string()) + " (no " + name + ".csv or " + name + ".h5)");
+}
+
+}  // namespace
+
+int cmd_animate(int argc, char** argv) {
+  po::options_description desc = animate_options();
+  po::variables_map vm;
+  if (!parse(argc, argv, desc, vm, kUsage)) return 0;
+
+  if (!vm.count("run")) throw InputError("--run is required (see --help)");
+  if (!vm.count("trial")) throw InputError("--trial is required (see --help)");
+  const std::string run = vm["run"].as<std::string>();
+  const long long k = vm["experiment"].as<long long>();
+  const long long trial = vm["trial"].as<long long>();
+  if (k < 0 || k > 99999) throw InputError("--experiment " + std::to_string(k) + " is out of range [0, 99999]");
+  if (trial < 1 || trial > 1000000000LL) throw InputError("--trial " + std::to_string(trial) + " is out of range [1, 1e9]");
+  check_mode(vm);
+  check_numbers(vm);
+  check_activity(run, k);
 
   const std::string script = data_file("experiments/animate.py");
   std::string python = "/usr/bin/python3";
