@@ -122,14 +122,8 @@ int cmd_accuracy(int argc, char** argv) {
       .num("euler_plain_fitted_order", r.euler_order)
       .num("euler_published_fitted_order", r.published_order);
   io::write_text(out + "/accuracy.json", j.dump() + "\n");
-  io::Json m;
-  m.str("tool", "revreplay")
-      .str("command", "accuracy")
-      .str("command_line", command_line(argc, argv))
-      .strings("argv", argv_list(argc, argv))
-      .str("cwd", current_dir())
-      .raw("build", io::build_info_json())
-      .str("preset", rc.preset)
+  io::Json m = manifest_head("accuracy", argc, argv);
+  m.str("preset", rc.preset)
       .integer("seed", static_cast<long long>(spec.seed))
       .raw("inputs", inputs.dump())
       .raw("config", io::params_json(rc.params))

@@ -121,14 +121,8 @@ int cmd_replay_analysis(int argc, char** argv) {
   for (const auto& r : res.rasters) io::write_text(out + "/raster_" + r.condition + ".csv", raster_csv(r.rates));
   io::write_text(out + "/replay_events.csv", events_csv(res.events));
   io::write_text(out + "/timing.csv", timing_csv(res.timing));
-  io::Json m;
-  m.str("tool", "revreplay")
-      .str("command", "replay-analysis")
-      .str("command_line", command_line(argc, argv))
-      .strings("argv", argv_list(argc, argv))
-      .str("cwd", current_dir())
-      .raw("build", io::build_info_json())
-      .str("preset", rc.preset)
+  io::Json m = manifest_head("replay-analysis", argc, argv);
+  m.str("preset", rc.preset)
       .integer("seed", static_cast<long long>(spec.seed))
       .raw("inputs", inputs.dump())
       .raw("config", io::params_json(rc.params))

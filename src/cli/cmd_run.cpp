@@ -128,15 +128,8 @@ std::string run_manifest(const RunManifest& r, const experiment::RunOutcome& o) 
       .num("simulated_seconds", o.simulated_seconds)
       .num("real_time_factor_per_thread",
            o.wall_seconds > 0 ? o.simulated_seconds / o.wall_seconds / std::min(spec.threads, std::max(1, spec.experiments)) : 0);
-  io::Json m;
-  m.str("tool", "revreplay")
-      .str("command", "run")
-      .str("command_line", command_line(r.argc, r.argv))
-      .strings("argv", argv_list(r.argc, r.argv))
-      .str("cwd", current_dir())
-      .str("started_at", r.started)
-      .raw("build", io::build_info_json())
-      .str("preset", r.rc.preset)
+  io::Json m = manifest_head("run", r.argc, r.argv, r.started);
+  m.str("preset", r.rc.preset)
       .raw("overrides", overrides.dump())
       .integer("seed", static_cast<long long>(spec.seed))
       .raw("inputs", r.inputs.dump())

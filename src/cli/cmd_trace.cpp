@@ -283,15 +283,8 @@ std::string trace_manifest(const TraceManifest& r, const sim::TraceResult& res, 
       .num("reward_wall_seconds", res.reward_wall)
       .num("wall_seconds", wall)
       .num("real_time_factor", wall > 0 ? simulated / wall : 0);
-  io::Json m;
-  m.str("tool", "revreplay")
-      .str("command", "trace")
-      .str("command_line", command_line(r.argc, r.argv))
-      .strings("argv", argv_list(r.argc, r.argv))
-      .str("cwd", current_dir())
-      .str("started_at", io::now_utc())
-      .raw("build", io::build_info_json())
-      .str("preset", r.rc.preset)
+  io::Json m = manifest_head("trace", r.argc, r.argv, io::now_utc());
+  m.str("preset", r.rc.preset)
       .raw("overrides", overrides.dump())
       .integer("seed", static_cast<long long>(r.seed))
       .raw("inputs", r.inputs.dump())

@@ -200,4 +200,16 @@ std::vector<double> parse_number_list(const std::string& text, const std::string
   return out;
 }
 
+io::Json manifest_head(const std::string& command, int argc, char** argv, const std::string& started) {
+  io::Json m;
+  m.str("tool", "revreplay")
+      .str("command", command)
+      .str("command_line", command_line(argc, argv))
+      .strings("argv", argv_list(argc, argv))
+      .str("cwd", current_dir());
+  if (!started.empty()) m.str("started_at", started);
+  m.raw("build", io::build_info_json());
+  return m;
+}
+
 }  // namespace revreplay::cli

@@ -37,6 +37,9 @@ bool parse(int argc, char** argv, const po::options_description& desc, po::varia
 std::string command_line(int argc, char** argv);
 std::vector<std::string> argv_list(int argc, char** argv);
 std::string current_dir();
+// The head of every command's manifest: tool, command, how it was called, where, when (omitted
+// when `started` is empty) and which build.
+io::Json manifest_head(const std::string& command, int argc, char** argv, const std::string& started = "");
 // Adds --threads N (default: common/threads.hpp default_threads()).
 void add_threads_option(po::options_description& desc);
 // --threads, range-checked ([1, 1024]); `source` is "--threads" when given.
