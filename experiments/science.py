@@ -39,7 +39,7 @@ class Sweep:
     def __init__(self, d):
         self.dir = d
         self.manifest = json.load(open(os.path.join(d, "manifest.json")))
-        df = pd.read_csv(os.path.join(d, "trials_all.csv"), dtype={"condition": str})
+        df = pd.read_csv(os.path.join(d, "trials_all.csv"), dtype={"condition": str}, low_memory=False)
         self.t, self.out = {}, {}
         for c, g in df.groupby("condition", sort=False):
             g = g.sort_values(["experiment", "trial"])
