@@ -13,7 +13,8 @@ using model::kPlace;
 using model::kSyn;
 
 PublishedStepper::PublishedStepper(const model::Network& net, const double* W0)
-    : net_(net), p_(net.params()), W_(W0, W0 + kSyn), E_(kSyn, 0.0), T_(kSyn, 0.0) {
+    : net_(net), p_(net.params()), W_(W0, W0 + kSyn), E_(kSyn, 0.0), T_(kSyn, 0.0),
+      mech_(model::replay::mechanism(p_)), replay_on_(model::replay::replay_on(p_)) {
   I_.fill(0.0);
   x_.fill(0.0);
   psi_.fill(p_.psi_ss);
@@ -51,6 +52,7 @@ void PublishedStepper::reset_psi_elig() {
   scale_ = 1.0;
   touched_.fill(false);
   n_touched_ = 0;
+  path_.clear();
 }
 
 void PublishedStepper::reset_trial() {
@@ -129,6 +131,38 @@ void PublishedStepper::wall_updates() {
   reset_psi_elig();
 }
 
+// At the reward onset: the mechanism's injections for this period, from the path so far.
+void PublishedStepper::plan_replay() {
+  plan_.clear();
+  if (replay_on_) mech_.plan(p_, path_, draws_, plan_);
+  seg_ = 0;
+  input_seg_ = -1;
+  injecting_ = false;
+  replayed_ = false;
+}
+
+// The place input the plan injects at the counter t_r_ (nullptr: none), and the injection
+// events. The first segment is open at its start (the published 1 < t_r), later ones closed,
+// so that back-to-back segments leave no iteration out.
+const double* PublishedStepper::injection(StepEvents& ev) {
+  while (seg_ < plan_.size() && !(t_r_ < plan_[seg_].start + plan_[seg_].length)) ++seg_;
+  const bool window = seg_ < plan_.size() && (seg_ == 0 ? t_r_ > plan_[seg_].start : t_r_ >= plan_[seg_].start);
+  if (window && !replayed_) {
+    ev.injection_start = true;
+    replayed_ = true;
+  }
+  if (!window && injecting_ && seg_ == plan_.size()) ev.injection_end = true;
+  injecting_ = window;
+  if (!window) return nullptr;
+  const int cell = plan_[seg_].cell;
+  if (cell == model::replay::kOnsetPose) return Ip_.data();
+  if (input_seg_ != seg_) {
+    net_.place_input(net_.centre_x(cell), net_.centre_y(cell), cell_input_.data());
+    input_seg_ = seg_;
+  }
+  return cell_input_.data();
+}
+
 StepEvents PublishedStepper::step(double px, double py, double theta, int reward, const double* sample_y) {
   return step_impl(px, py, theta, reward, sample_y);
 }
@@ -164,7 +198,7 @@ StepEvents PublishedStepper::step_impl(double px, double py, double theta, int r
   if (reward_phase && !in_reward_) {
     in_reward_ = true;
     t_r_ = 0.0;
-    injecting_ = false;
+    plan_replay();
     ev.reward_on = true;
     // Tag T = 0.1 sgn(e') (sgn(0) = 0): only touched columns can be non-zero.
     std::fill(T_.begin(), T_.end(), 0.0);
@@ -184,17 +218,14 @@ StepEvents PublishedStepper::step_impl(double px, double py, double theta, int r
     for (int j = 0; j < kPlace; ++j) I_[j] = I_[j] + dt / p.tau_I * (-I_[j] + Ip_[j]);
   } else {
     t_r_ += dt;
-    const bool window = p.replay && t_r_ > p.replay_delay && t_r_ < p.replay_delay + p.replay_duration;
-    if (window && !injecting_) ev.injection_start = true;
-    if (!window && injecting_) ev.injection_end = true;
-    injecting_ = window;
-    const double lambda = (p.replay || p.recurrent_without_replay) ? 1.0 : 0.0;
+    const double* inj = injection(ev);
+    const double lambda = (replay_on_ || p.recurrent_without_replay) ? 1.0 : 0.0;
     std::array<double, kPlace> xdf;
     for (int k = 0; k < kPlace; ++k) xdf[k] = xp[k] * D_[k] * F_[k];
     for (int j = 0; j < kPlace; ++j) {
       double syn = 0;
       for (int m = 0; m < net_.n_neighbours(j); ++m) syn += net_.neighbour_weight(j, m) * xdf[net_.neighbour(j, m)];
-      const double P = window ? Ip_[j] : 0.0;
+      const double P = inj ? inj[j] : 0.0;
       I_[j] = I_[j] + dt / p.tau_I * (-I_[j] + lambda * psi_[j] * syn + P);
     }
   }
@@ -223,8 +254,9 @@ StepEvents PublishedStepper::step_impl(double px, double py, double theta, int r
   net_.collect_active(xp.data(), ws_);
 
   if (!reward_phase) {
-    // ---- 5. place input at the current pose
+    // ---- 5. place input at the current pose; the path records its nearest cell
     net_.place_input(px, py, Ip_.data());
+    path_.visit(net_.nearest_cell(px, py));
     // ---- 6. y~ = sig(c1 (W'x' - c2))
     net_.action_mean(W_.data(), xp.data(), ws_, yt_.data());
     // ---- 7. y
@@ -241,7 +273,7 @@ StepEvents PublishedStepper::step_impl(double px, double py, double theta, int r
     net_.action_replay(W_.data(), T_.data(), xp.data(), ws_, yrep.data());
     for (int a = 0; a < n_touched_; ++a) update_column(touched_list_[a], c * scale_);
     const bool supervised = p.goal_rule == model::GoalRule::target_throughout ||
-                            (p.replay && t_r_ > p.replay_delay);
+                            (replay_on_ && !plan_.empty() && t_r_ > plan_[0].start);
     if (supervised) {
       if (p.replay_target == model::ReplayTarget::absolute)
         for (int i = 0; i < kAction; ++i) y_[i] = yt_[i] + yrep[i];  // y - y~ = y_replay

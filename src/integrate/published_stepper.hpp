@@ -7,13 +7,14 @@
 //   2 x = clip(alpha (I - eps), 0, 100)
 //   3 psi = min(psi' + dt((psi_ss - psi')/tau_psi + (psi_max - 1) sig(beta (x' - x_psi))), psi_max)
 //   4 D = D' + dt((1 - D')/tau_D - x'D'F'),  F = F' + dt((U - F')/tau_F + U(1 - F')x')
-//   5 Ip = I_max exp(-|p_n - c|^2 / 2d^2)
+//   5 Ip = I_max exp(-|p_n - c|^2 / 2d^2); the replay path records the cell nearest to p_n
 //   6 y~ = sig(c1 (W'x' - c2))
 //   7 y = heading code of theta_n
 //   8 e = e' + dt(-e'/tau_e + (y' - y~') y~' (1 - y~') (x) x')
 // reward period (R = +1; t_r = 0.01, 0.02, ... accumulated by addition)
-//   first iteration: tag T = 0.1 sgn(e')
-//   I = I' + dt/tau_I (-I' + psi' sum w x'D'F' + P), P = Ip' while 1 < t_r < 1.1 (replay on)
+//   first iteration: tag T = 0.1 sgn(e'); the replay mechanism's plan from the recorded path
+//   I = I' + dt/tau_I (-I' + psi' sum w x'D'F' + P), P = the plan's injection at t_r, else 0
+//     (reverse: Ip' while 1 < t_r < 1.1; a later segment [s, s + l) holds for s <= t_r < s + l)
 //   x, psi, D, F as 2-4;  W = normalise(W' + dt eta/sigma^2 R e');  e as 8
 //   y~ = sig(c1(W'x' - c2)),  y = y~ + sig(c1((W' + T)x' - c2))
 //   t_r > 2: psi <- psi_ss, e <- 0, the period ends
@@ -34,13 +35,14 @@
 
 #include "common/cpu_dispatch.hpp"
 #include "model/network.hpp"
+#include "model/replay/mechanism.hpp"
 
 namespace revreplay::integrate {
 
 struct StepEvents {
   bool reward_on = false;        // first iteration of a reward period
-  bool injection_start = false;  // first iteration with the replay input
-  bool injection_end = false;    // first iteration after the replay input
+  bool injection_start = false;  // first iteration with the replay input (its first segment)
+  bool injection_end = false;    // first iteration after the replay input (its last segment)
   bool reset = false;            // end of a reward period (psi, e reset)
   bool wall = false;             // wall updates applied
 };
@@ -56,9 +58,15 @@ class PublishedStepper {
 
   // Between trials of the closed loop (per trial.reset): psi and e, or everything but W.
   void reset_trial();
-  // The published end of a reward period / timeout: psi <- psi_ss, e <- 0.
+  // The published end of a reward period / timeout: psi <- psi_ss, e <- 0 (and the replay path
+  // starts afresh: psi was its memory).
   void reset_psi_elig();
   bool in_reward() const { return in_reward_; }
+  // The replay mechanism's random stream (needed by replay.mechanism = shuffled); not owned.
+  void set_replay_draws(model::replay::Draws* draws) { draws_ = draws; }
+  // The cells visited since the last psi/eligibility reset, and the plan of the last reward onset.
+  const model::replay::Path& replay_path() const { return path_; }
+  const model::replay::Plan& replay_plan() const { return plan_; }
   bool frozen() const { return frozen_; }
   void unfreeze() { frozen_ = false; }  // closed loop: the wall manoeuvre is over
 
@@ -82,6 +90,8 @@ class PublishedStepper {
   REVREPLAY_HOT void update_column(int j, double cs);
   void wall_updates();
   REVREPLAY_HOT void decay_and_accumulate(const double* g, const double* xp, double dt);
+  void plan_replay();
+  const double* injection(StepEvents& ev);
 
   const model::Network& net_;
   const model::Params& p_;
@@ -95,7 +105,17 @@ class PublishedStepper {
   double scale_ = 1.0;   // e = scale_ * E_
   bool in_reward_ = false;
   double t_r_ = 0;
+  // Replay: the mechanism, its plan for this reward period, the segment at or after t_r_.
+  const model::replay::Mechanism& mech_;
+  const bool replay_on_;
+  model::replay::Draws* draws_ = nullptr;
+  model::replay::Path path_;
+  model::replay::Plan plan_;
+  int seg_ = 0;
+  int input_seg_ = -1;  // the segment whose place input cell_input_ holds
+  std::array<double, model::kPlace> cell_input_{};
   bool injecting_ = false;
+  bool replayed_ = false;  // the first segment has begun
   bool frozen_ = false;
   int prev_reward_ = 0;
 };

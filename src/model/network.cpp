@@ -69,6 +69,13 @@ REVREPLAY_HOT void place_input_kernel(double px, double py, double k, double amp
 }
 }  // namespace
 
+int Network::nearest_cell(double x, double y) const {
+  // The nearest centres change at the multiples of the spacing (centres at (c - 4.5) spacing).
+  const int col = std::clamp(int(std::floor(x / p_.grid_spacing + 0.5 * kGrid)), 0, kGrid - 1);
+  const int row = std::clamp(int(std::floor(0.5 * kGrid - y / p_.grid_spacing)), 0, kGrid - 1);
+  return row * kGrid + col;
+}
+
 void Network::place_input(double px, double py, double* out) const {
   place_input_kernel(px, py, 1.0 / (2.0 * p_.field_width * p_.field_width), p_.I_place_max, cx_.data(), cy_.data(), out);
 }

@@ -111,6 +111,8 @@ class Network {
   // Place-field centre of cell k (k = row*10 + col, row 0 north at y = +0.9, col 0 west).
   double centre_x(int k) const { return cx_[k % kGrid]; }
   double centre_y(int k) const { return cy_[k / kGrid]; }
+  // The cell whose field centre is nearest to (x, y); a tie goes to the eastern / southern cell.
+  int nearest_cell(double x, double y) const;
   // Heading coded by action cell i (rad), 5 degrees apart.
   double action_angle(int i) const { return angle_[i]; }
   // Recurrent stencil: neighbours of cell j and the weights w^place_jk.

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "common/errors.hpp"
+#include "model/replay/mechanism.hpp"
 
 namespace revreplay::model {
 namespace {
@@ -97,9 +98,16 @@ std::vector<ParamSpec> build_table() {
       choice(&P::goal_rule, "learn.goal_rule", GoalRule::target_throughout, {"target_throughout", "rl_then_supervised"},
              "at the goal: replay-target rule for the whole reward period in both models (published), or RL rule until the injection then the supervised rule, replay model only (paper)"),
       // ---- reward, replay, resets
-      boolean(&P::replay, "replay.enabled", true, "inject the place input 1 s after arrival (reverse replay)"),
+      boolean(&P::replay, "replay.enabled", true,
+              "the replay model: at the goal the place cells receive replay.mechanism's injections (false: the non-replay model)"),
+      choice(&P::replay_mechanism, "replay.mechanism", 0, replay::names(),
+             replay::documentation() + "; replay.enabled = false overrides every mechanism"),
       real(&P::replay_delay, "replay.delay", 1.0, "s", 0, 1e3, false, "injection start after the reward onset"),
-      real(&P::replay_duration, "replay.duration", 0.1, "s", 0, 1e3, true, "injection duration"),
+      real(&P::replay_duration, "replay.duration", 0.1, "s", 0, 1e3, true, "reverse: injection duration"),
+      integer(&P::replay_cells, "replay.cells", 8, "", 1, replay::Path::kCapacity,
+              "forward, shuffled: how many of the last visited cells are replayed (8: the path cells the emergent reverse replay reaches, docs/model.md)"),
+      real(&P::replay_cell_duration, "replay.cell_duration", 0.01, "s", 0, 1e3, true,
+           "forward, shuffled: injection time per replayed cell (one published iteration; emergent reverse replay: 6-7 ms per cell, docs/model.md)"),
       boolean(&P::recurrent_without_replay, "replay.recurrent_without_replay", true,
               "recurrent input (lambda = 1) during the reward period also when replay is off (published)"),
       real(&P::reward_duration, "reward.goal_duration", 2.0, "s", 0, 1e3, true, "R = +1 period at the goal; psi and eligibility reset at its end"),
@@ -261,8 +269,7 @@ void validate(const Params& p) {
   if (p.psi_max < p.psi_ss) fail("psi.max (" + num(p.psi_max) + ") must be >= psi.ss (" + num(p.psi_ss) + ")");
   if (p.start_y_max < p.start_y_min) fail("start.y_max must be >= start.y_min");
   if (p.speed > p.max_wheel_speed) fail("robot.speed exceeds body.max_wheel_speed");
-  if (p.replay_delay + p.replay_duration > p.reward_duration)
-    fail("replay.delay + replay.duration must end within reward.goal_duration");
+  replay::mechanism(p).validate(p);
   if (p.wall_turn_until < p.backup_time) fail("wall.turn_until must be >= wall.backup_time");
   const bool published_loop = p.integrator == Integrator::euler && p.euler_scheme == EulerScheme::published;
   // The published stepper has neither of these (they would be silently ignored).

@@ -77,7 +77,9 @@ struct Params {
   GoalRule goal_rule;
   // --- reward, replay and resets ---
   bool replay;
-  double replay_delay, replay_duration, reward_duration, wall_reward_duration;
+  int replay_mechanism;  // index into model/replay's registry (replay::names())
+  int replay_cells;
+  double replay_delay, replay_duration, replay_cell_duration, reward_duration, wall_reward_duration;
   bool recurrent_without_replay;
   TrialReset trial_reset;
   WallNetwork wall_network;

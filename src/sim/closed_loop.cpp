@@ -26,6 +26,7 @@ namespace {
 constexpr std::uint64_t kStreamWeights = 20;
 constexpr std::uint64_t kStreamStarts = 21;
 constexpr std::uint64_t kStreamDecisions = 22;
+constexpr std::uint64_t kStreamReplay = 23;
 // Wall manoeuvres in a row without any exploration in between: the robot cannot leave the
 // wall, and the trial is given up as timed out ("stuck_at_wall").
 constexpr int kMaxWallStreak = 50;
@@ -49,6 +50,9 @@ std::vector<double> initial_weights(const model::Params& p, const model::Network
   (void)p;
   return W;
 }
+
+// The shuffled replay's stream: per condition, like the decisions' noise.
+Rng replay_stream(const ExperimentSpec& spec) { return Rng(spec.seed, {spec.condition, std::uint64_t(spec.index), kStreamReplay}); }
 
 // Per-trial statistics of the decisions.
 struct DecisionStats {
@@ -141,6 +145,8 @@ ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spe
   const model::Network net(p);
   const std::vector<double> W0 = initial_weights(p, net, spec);
   integrate::PublishedStepper st(net, W0.data());
+  ReplayDraws replay_draws(replay_stream(spec));
+  st.set_replay_draws(&replay_draws);
   Rng starts(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), kStreamStarts});
   Rng drng(spec.seed, {spec.condition, std::uint64_t(spec.index), kStreamDecisions});
   DecisionMaker dm(net, drng);
@@ -394,7 +400,10 @@ class ContinuousLoop {
       : p_(p), spec_(spec), obs_(obs), stop_(stop), net_(p), W0_(initial_weights(p, net_, spec)),
         eng_(net_, W0_.data(), path_), starts_(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), kStreamStarts}),
         drng_(spec.seed, {spec.condition, std::uint64_t(spec.index), kStreamDecisions}), dm_(net_, drng_),
-        body_(make_body(p)), task_(p), finder_(p, task_, path_), man_(p), act_dt_(obs ? obs->activity_interval() : 0.0) {}
+        replay_draws_(replay_stream(spec)), body_(make_body(p)), task_(p), finder_(p, task_, path_), man_(p),
+        act_dt_(obs ? obs->activity_interval() : 0.0) {
+    eng_.set_replay_draws(&replay_draws_);
+  }
 
   ExperimentResult run() {
     for (int trial = 1; trial <= spec_.trials; ++trial) {
@@ -608,7 +617,7 @@ class ContinuousLoop {
     k.t = t_on + p_.reward_duration + 1.0;
     path_.push(k);
     eng_.begin_reward();
-    if (p_.replay) ++rec.replays;
+    if (!eng_.replay_plan().empty()) ++rec.replays;
     const double t_end = t_on + p_.reward_duration;
     while (eng_.phase() == Phase::goal) {
       const double s = act_dt_ > 0 ? std::min(act_time(), t_end) : t_end;
@@ -653,6 +662,7 @@ class ContinuousLoop {
   NetworkEngine eng_;
   Rng starts_, drng_;
   DecisionMaker dm_;
+  ReplayDraws replay_draws_;
   std::unique_ptr<body::Body> body_;
   Task task_;
   EventFinder finder_;

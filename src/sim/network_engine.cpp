@@ -72,7 +72,7 @@ class NetworkEngine::ActiveSystem final : public integrate::System {
 
 NetworkEngine::NetworkEngine(const model::Network& net, const double* W0, const PoseSource& poses)
     : net_(net), p_(net.params()), poses_(poses), cvode_(p_.integrator == model::Integrator::cvode),
-      y_(net.size()), tag_(kSyn, 0.0) {
+      y_(net.size()), tag_(kSyn, 0.0), mech_(model::replay::mechanism(p_)), replay_on_(model::replay::replay_on(p_)) {
   use_caps_ = cvode_;
   use_clips_ = cvode_ && p_.weight_norm == model::WeightNorm::l2_clip;
   clipped_.assign(kSyn, 0);
@@ -536,7 +536,20 @@ void NetworkEngine::start(double t0) {
   drive_.rule = model::Rule::explore;
   const body::Pose p = poses_.pose_at(t0);
   net_.place_input(p.x, p.y, last_place_.data());
+  restart_path();
   restart();
+}
+
+void NetworkEngine::record_path() {
+  for (; double(path_k_) * kPathDt <= t_; ++path_k_) {
+    const body::Pose q = poses_.pose_at(double(path_k_) * kPathDt);
+    path_.visit(net_.nearest_cell(q.x, q.y));
+  }
+}
+
+void NetworkEngine::restart_path() {
+  path_.clear();
+  path_k_ = long(std::ceil(t_ / kPathDt));
 }
 
 void NetworkEngine::explore_drive() {
@@ -583,6 +596,7 @@ NetworkEngine::Stop NetworkEngine::advance(double target, double horizon) {
       const integrate::Advance r = integ_->advance(goal, std::max(stop, goal));
       t_ = integ_->t();
       scatter(integ_->y());
+      if (phase_ == Phase::explore || phase_ == Phase::wall_running) record_path();
       if (r == integrate::Advance::root) {
         process_roots();
         continue;
@@ -613,8 +627,10 @@ void NetworkEngine::begin_reward() {
   // Tag T = tag sgn(e(t_on)), sgn(0) = 0.
   const double* e = y_.data() + L.e;
   for (int n = 0; n < kSyn; ++n) tag_[std::size_t(n)] = e[n] > 0 ? p_.tag : (e[n] < 0 ? -p_.tag : 0.0);
+  record_path();
   const body::Pose pose = poses_.pose_at(t_);
   net_.place_input(pose.x, pose.y, injection_.data());
+  path_.visit(net_.nearest_cell(pose.x, pose.y));
   last_place_ = injection_;
   // The RL rule's held y: the last exploration action values (heading code or decision sample).
   if (p_.exploration_y == model::ExplorationY::heading) net_.heading_code(pose.theta, held_y_.data());
@@ -622,11 +638,13 @@ void NetworkEngine::begin_reward() {
   phase_ = Phase::goal;
   t_on_ = t_;
   injecting_ = false;
-  t_inj_on_ = p_.replay ? t_ + p_.replay_delay : kInf;
-  t_inj_off_ = p_.replay ? t_ + p_.replay_delay + p_.replay_duration : kInf;
+  plan_.clear();
+  if (replay_on_) mech_.plan(p_, path_, draws_, plan_);
+  seg_ = 0;
+  schedule_segment();
   t_end_ = t_ + p_.reward_duration;
   drive_.place_input = zeros_.data();
-  drive_.lambda = (p_.replay || p_.recurrent_without_replay) ? 1.0 : 0.0;
+  drive_.lambda = (replay_on_ || p_.recurrent_without_replay) ? 1.0 : 0.0;
   drive_.reward = 1.0;
   drive_.frozen = false;
   drive_.tag = tag_.data();
@@ -646,21 +664,13 @@ void NetworkEngine::process_internal() {
   }
   // Goal phase.
   if (!injecting_ && reached(t_, t_inj_on_) && t_ < t_end_ - 1e-12) {
-    injecting_ = true;
-    drive_.place_input = injection_.data();
-    if (p_.goal_rule == model::GoalRule::rl_then_supervised)
-      drive_.rule = p_.replay_target == model::ReplayTarget::absolute ? model::Rule::replay_absolute
-                                                                       : model::Rule::replay_difference;
-    log("replay_injection_start");
+    begin_segment();
     restart();
     return;
   }
   if (injecting_ && reached(t_, t_inj_off_)) {
-    injecting_ = false;
-    t_inj_on_ = kInf;
-    drive_.place_input = zeros_.data();
-    log("replay_injection_end");
-    if (!reached(t_, t_end_)) {
+    end_segment();
+    if (injecting_ || !reached(t_, t_end_)) {
       restart();
       return;
     }
@@ -673,6 +683,49 @@ void NetworkEngine::process_internal() {
     injecting_ = false;
     reset_psi_elig("reset");
   }
+}
+
+void NetworkEngine::schedule_segment() {
+  if (seg_ >= plan_.size()) {
+    t_inj_on_ = t_inj_off_ = kInf;
+    return;
+  }
+  const model::replay::Segment& s = plan_[seg_];
+  t_inj_on_ = t_on_ + s.start;
+  t_inj_off_ = t_inj_on_ + s.length;
+}
+
+const double* NetworkEngine::segment_input() {
+  const int cell = plan_[seg_].cell;
+  if (cell == model::replay::kOnsetPose) return injection_.data();
+  net_.place_input(net_.centre_x(cell), net_.centre_y(cell), cell_input_.data());
+  return cell_input_.data();
+}
+
+// At t_inj_on_: segment seg_ begins. The first one logs the injection start and, with
+// rl_then_supervised, switches to the supervised rule.
+void NetworkEngine::begin_segment() {
+  injecting_ = true;
+  drive_.place_input = segment_input();
+  if (seg_ > 0) return;
+  if (p_.goal_rule == model::GoalRule::rl_then_supervised)
+    drive_.rule = p_.replay_target == model::ReplayTarget::absolute ? model::Rule::replay_absolute
+                                                                     : model::Rule::replay_difference;
+  log("replay_injection_start");
+}
+
+// At t_inj_off_: the next segment at once if it starts here (back to back, to round-off);
+// otherwise no input until it starts. The end of the last one is logged.
+void NetworkEngine::end_segment() {
+  ++seg_;
+  schedule_segment();
+  if (reached(t_, t_inj_on_) && t_ < t_end_ - 1e-12) {
+    drive_.place_input = segment_input();
+    return;
+  }
+  injecting_ = false;
+  drive_.place_input = zeros_.data();
+  if (seg_ == plan_.size()) log("replay_injection_end");
 }
 
 void NetworkEngine::begin_wall() {
@@ -736,6 +789,7 @@ void NetworkEngine::end_hold() {
   if (phase_ != Phase::hold) return;
   lazy_t_.fill(t_);  // nothing moved while held
   place_t_.fill(t_);
+  restart_path();  // the manoeuvre's poses were not the network's input
   phase_ = Phase::explore;
   explore_drive();
   log("wall_end");
@@ -749,6 +803,7 @@ void NetworkEngine::reset_psi_elig(const char* why) {
   std::fill(y_.begin() + L.e, y_.begin() + L.e + kSyn, 0.0);
   lazy_t_.fill(t_);
   place_t_.fill(t_);
+  restart_path();
   if (why) log(why);
   if (phase_ != Phase::hold) restart();
 }

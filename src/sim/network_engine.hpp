@@ -6,14 +6,19 @@
 // Phases
 //   explore       R = 0, lambda = 0, P(t) = place input of the pose, y per learn.exploration_y
 //   goal          R = +1 for reward.goal_duration from the onset t_on; lambda = 1 (replay on, or
-//                 replay.recurrent_without_replay); P = place input of the onset pose during
-//                 [t_on + delay, t_on + delay + duration) when replay is on, else 0; tag
-//                 T = tag sgn(e(t_on)); the rule per learn.goal_rule / learn.replay_target; at the
-//                 end psi <- psi_ss, e <- 0 ("reset") and back to explore
+//                 replay.recurrent_without_replay); P = the replay mechanism's plan
+//                 (model/replay/mechanism.hpp): on each segment [t_on + start, + length) the
+//                 place input of the onset pose (reverse) or of a visited cell's field centre,
+//                 else 0; every segment edge is a switch; tag T = tag sgn(e(t_on)); the rule per
+//                 learn.goal_rule / learn.replay_target; at the end psi <- psi_ss, e <- 0
+//                 ("reset") and back to explore
 //   wall_running  (wall.network = running) every variable runs with R = -1 for wall_duration
 //   hold          (wall.network = frozen) the network is frozen; entered after the published
 //                 wall procedure: W flows for wall_duration with e frozen (virtual time, the loop
 //                 is frozen), then e <- 0 and psi <- psi_ss
+// The replay path: in explore and wall_running (the phases whose place input is the pose) the
+// engine records the cell nearest to the pose every kPathDt of the clock (the same grid for
+// CVODE and Euler) and at the reward onset; every psi/eligibility reset starts it afresh.
 // Bounds: l2_clip weights live on {w >= 0, |w_:j| = 1}: W is projected onto that set when a
 // weight-moving phase begins (the published first update normalises), and the flow keeps it
 // there to integration accuracy. psi <= psi_max and D, F in [0, 1] hold for the flow itself;
@@ -39,6 +44,7 @@
 
 #include "integrate/integrator.hpp"
 #include "model/network.hpp"
+#include "model/replay/mechanism.hpp"
 #include "sim/pose_source.hpp"
 
 namespace revreplay::sim {
@@ -89,6 +95,12 @@ class NetworkEngine {
   void trial_reset();
   void set_held_y(const double* y);  // learn.exploration_y = sample: the decision's action values
   void pose_jumped();                 // the pose source jumped (a new start): restart the integrator
+  // The replay mechanism's random stream (needed by replay.mechanism = shuffled); not owned.
+  void set_replay_draws(model::replay::Draws* draws) { draws_ = draws; }
+  // The cells visited since the last psi/eligibility reset, and the plan of the last reward onset.
+  const model::replay::Path& replay_path() const { return path_; }
+  const model::replay::Plan& replay_plan() const { return plan_; }
+  static constexpr double kPathDt = 0.01;  // s between the path's pose samples
 
   // Observables at t(), computed from the state (e and W: call sync() first or use weights()).
   const Observation& observe();
@@ -145,6 +157,12 @@ class NetworkEngine {
   static void project_tramp(void* ctx, double* y) { static_cast<NetworkEngine*>(ctx)->project(y); }
   void process_internal();
   void set_goal_rule_before_injection();
+  void record_path();             // the pose samples up to t_
+  void restart_path();            // an empty path, sampled from t_ on
+  void schedule_segment();        // t_inj_on_, t_inj_off_ of segment seg_ (inf after the last)
+  const double* segment_input();  // the place input segment seg_ injects
+  void begin_segment();           // at t_inj_on_
+  void end_segment();             // at t_inj_off_: the next segment at once if it starts here
   void wall_flow_closed_form();
   void wall_flow_euler();
   void log(const char* name) { events_.push_back({t_, name}); }
@@ -199,10 +217,20 @@ class NetworkEngine {
   model::Drive drive_;
   std::vector<double> tag_;                      // (72 x 100)
   std::array<double, model::kPlace> injection_{};  // place input of the onset pose
+  std::array<double, model::kPlace> cell_input_{};  // place input of a segment's field centre
   std::array<double, model::kPlace> zeros_{};
   std::array<double, model::kAction> held_y_{};
   bool injecting_ = false;
   double t_on_ = 0;
+  // Replay: the mechanism, the path, the plan of this reward period and its segment seg_, whose
+  // window is [t_inj_on_, t_inj_off_).
+  const model::replay::Mechanism& mech_;
+  const bool replay_on_;
+  model::replay::Draws* draws_ = nullptr;
+  model::replay::Path path_;
+  long path_k_ = 0;  // next pose sample: path_k_ * kPathDt
+  model::replay::Plan plan_;
+  int seg_ = 0;
   double t_inj_on_ = std::numeric_limits<double>::infinity();
   double t_inj_off_ = std::numeric_limits<double>::infinity();
   double t_end_ = std::numeric_limits<double>::infinity();

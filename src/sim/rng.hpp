@@ -9,6 +9,8 @@
 #include <initializer_list>
 #include <numbers>
 
+#include "model/replay/mechanism.hpp"
+
 namespace revreplay::sim {
 
 inline std::uint64_t splitmix64(std::uint64_t& s) {
@@ -66,6 +68,17 @@ class Rng {
   std::uint64_t s_[4];
   bool has_spare_ = false;
   double spare_ = 0;
+};
+
+// A stream of its own for the replay mechanisms (replay.mechanism = shuffled), so that their
+// draws never perturb the decisions, the start poses or the weights.
+class ReplayDraws final : public model::replay::Draws {
+ public:
+  explicit ReplayDraws(const Rng& rng) : rng_(rng) {}
+  double uniform() override { return rng_.uniform(); }
+
+ private:
+  Rng rng_;
 };
 
 }  // namespace revreplay::sim

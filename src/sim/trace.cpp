@@ -22,6 +22,7 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::uint64_t kStreamWeights = 1;
 constexpr std::uint64_t kStreamDecisions = 2;
+constexpr std::uint64_t kStreamReplay = 3;
 
 double eps_of(double t) { return 1e-9 * std::max(1.0, std::fabs(t)); }
 
@@ -50,6 +51,8 @@ TraceResult run_published(const model::Network& net, const std::vector<Trajector
                           const TraceSpec& spec, TraceSink& sink) {
   const model::Params& p = net.params();
   integrate::PublishedStepper st(net, W0);
+  ReplayDraws replay_draws(Rng(spec.seed, {kStreamReplay}));
+  st.set_replay_draws(&replay_draws);
   Rng rng(spec.seed, {kStreamDecisions});
   DecisionMaker dm(net, rng);
   const bool sample_mode = p.exploration_y == model::ExplorationY::sample;
@@ -135,6 +138,8 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
   const TrajectoryPath tp = trajectory_path(p, rows);
   const HermitePath& path = tp.path;
   NetworkEngine eng(net, W0, path);
+  ReplayDraws replay_draws(Rng(spec.seed, {kStreamReplay}));
+  eng.set_replay_draws(&replay_draws);
   std::size_t next_jump = 0;
   Rng rng(spec.seed, {kStreamDecisions});
   DecisionMaker dm(net, rng);

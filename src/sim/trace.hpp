@@ -46,7 +46,7 @@ class TraceSink {
 struct TraceSpec {
   double sample_dt = 0.01;
   std::vector<double> snapshot_times;
-  std::uint64_t seed = 1;  // decisions (learn.exploration_y = sample)
+  std::uint64_t seed = 1;  // decisions (learn.exploration_y = sample), shuffled replay
   const std::atomic<bool>* stop = nullptr;  // polled: when set, run_trace returns interrupted
 };
 
