@@ -136,28 +136,31 @@ void PublishedStepper::plan_replay() {
   plan_.clear();
   if (replay_on_) mech_.plan(p_, path_, draws_, plan_);
   seg_ = 0;
+  window_k_ = 0;
   input_seg_ = -1;
   injecting_ = false;
-  replayed_ = false;
 }
 
-// The place input the plan injects at the counter t_r_ (nullptr: none), and the injection
-// events. The first segment is open at its start (the published 1 < t_r), later ones closed,
-// so that back-to-back segments leave no iteration out.
+// The place input the plan injects on this reward iteration (nullptr: none), and the injection
+// events. The window is the published comparison start < t_r < end over the whole plan (for
+// reverse exactly the published 1 < t_r < 1.1); inside it, the k-th iteration injects the segment
+// under its slot's midpoint start + (k + 1/2) dt (the last segment takes any iteration the
+// window's end adds), so that back-to-back segments get their share of iterations however t_r
+// rounds at their edges.
 const double* PublishedStepper::injection(StepEvents& ev) {
-  while (seg_ < plan_.size() && !(t_r_ < plan_[seg_].start + plan_[seg_].length)) ++seg_;
-  const bool window = seg_ < plan_.size() && (seg_ == 0 ? t_r_ > plan_[seg_].start : t_r_ >= plan_[seg_].start);
-  if (window && !replayed_) {
-    ev.injection_start = true;
-    replayed_ = true;
-  }
-  if (!window && injecting_ && seg_ == plan_.size()) ev.injection_end = true;
+  const int n = plan_.size();
+  const bool window = n > 0 && t_r_ > plan_[0].start && t_r_ < plan_[n - 1].start + plan_[n - 1].length;
+  if (window && !injecting_) ev.injection_start = true;
+  if (!window && injecting_) ev.injection_end = true;
   injecting_ = window;
   if (!window) return nullptr;
-  const int cell = plan_[seg_].cell;
-  if (cell == model::replay::kOnsetPose) return Ip_.data();
+  const double mid = plan_[0].start + (double(window_k_++) + 0.5) * p_.dt;
+  while (seg_ + 1 < n && mid >= plan_[seg_ + 1].start) ++seg_;
+  const model::replay::Segment& s = plan_[seg_];
+  if (seg_ + 1 < n && mid >= s.start + s.length) return nullptr;  // between two segments
+  if (s.cell == model::replay::kOnsetPose) return Ip_.data();
   if (input_seg_ != seg_) {
-    net_.place_input(net_.centre_x(cell), net_.centre_y(cell), cell_input_.data());
+    net_.place_input(net_.centre_x(s.cell), net_.centre_y(s.cell), cell_input_.data());
     input_seg_ = seg_;
   }
   return cell_input_.data();

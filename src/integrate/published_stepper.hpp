@@ -13,8 +13,9 @@
 //   8 e = e' + dt(-e'/tau_e + (y' - y~') y~' (1 - y~') (x) x')
 // reward period (R = +1; t_r = 0.01, 0.02, ... accumulated by addition)
 //   first iteration: tag T = 0.1 sgn(e'); the replay mechanism's plan from the recorded path
-//   I = I' + dt/tau_I (-I' + psi' sum w x'D'F' + P), P = the plan's injection at t_r, else 0
-//     (reverse: Ip' while 1 < t_r < 1.1; a later segment [s, s + l) holds for s <= t_r < s + l)
+//   I = I' + dt/tau_I (-I' + psi' sum w x'D'F' + P), P = the plan's injection while
+//     start < t_r < end of the plan (reverse: Ip' while 1 < t_r < 1.1), the k-th iteration of
+//     that window taking the segment under start + (k + 1/2) dt
 //   x, psi, D, F as 2-4;  W = normalise(W' + dt eta/sigma^2 R e');  e as 8
 //   y~ = sig(c1(W'x' - c2)),  y = y~ + sig(c1((W' + T)x' - c2))
 //   t_r > 2: psi <- psi_ss, e <- 0, the period ends
@@ -105,17 +106,18 @@ class PublishedStepper {
   double scale_ = 1.0;   // e = scale_ * E_
   bool in_reward_ = false;
   double t_r_ = 0;
-  // Replay: the mechanism, its plan for this reward period, the segment at or after t_r_.
+  // Replay: the mechanism, its plan for this reward period, the segment being injected, the
+  // iterations of the injection window so far.
   const model::replay::Mechanism& mech_;
   const bool replay_on_;
   model::replay::Draws* draws_ = nullptr;
   model::replay::Path path_;
   model::replay::Plan plan_;
   int seg_ = 0;
+  long window_k_ = 0;
   int input_seg_ = -1;  // the segment whose place input cell_input_ holds
   std::array<double, model::kPlace> cell_input_{};
   bool injecting_ = false;
-  bool replayed_ = false;  // the first segment has begun
   bool frozen_ = false;
   int prev_reward_ = 0;
 };

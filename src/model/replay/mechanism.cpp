@@ -46,7 +46,7 @@ void lay_out(const Params& p, const int* cells, int n, Plan& out) {
 
 void validate_sequence(const Params& p) {
   const std::string which = "replay.mechanism = " + names()[std::size_t(p.replay_mechanism)];
-  if (sequence_end(p) > p.reward_duration)
+  if (sequence_end(p) > p.reward_duration + 1e-9)  // (round-off of the sum)
     throw InputError("inconsistent parameters: " + which + ": replay.delay + replay.cells x replay.cell_duration (" +
                      num(p.replay_delay) + " + " + std::to_string(p.replay_cells) + " x " + num(p.replay_cell_duration) +
                      " s) must end within reward.goal_duration (" + num(p.reward_duration) + " s)");
