@@ -133,7 +133,8 @@ def run(preset: str = "reference", replay: bool | None = None, tau_e: float | No
     """Independent experiments of the water-maze task (``revreplay run`` without files).
 
     preset         "reference", "paper" or an .ini path; overrides: {"key": value} as in params().
-    replay         reverse replay on (True) or off (False); default: the preset's.
+    replay         replay on (True) or off (False); default: the preset's. Which replay:
+                   overrides={"replay.mechanism": "reverse" | "forward" | "shuffled" | "none"}.
     tau_e, eta     eligibility-trace time constant (s) and learning rate; default: the preset's.
     trials         trials per experiment; experiments: independent experiments (new random weights).
     seed           seed of every random stream (experiment k's streams depend on (seed, k) only).

@@ -25,7 +25,7 @@ struct Shortcut {
 
 // Named options that are shorthands for parameter keys.
 constexpr Shortcut kShortcuts[] = {
-    {"replay", "replay.enabled", "reverse replay on|off"},
+    {"replay", "replay.enabled", "replay on|off (which replay: --set replay.mechanism=reverse|forward|shuffled|none)"},
     {"tau-e", "learn.tau_e", "eligibility trace time constant tau_e (s)"},
     {"eta", "learn.eta", "learning rate eta"},
     {"integrator", "numerics.integrator", "cvode|euler"},
