@@ -634,14 +634,15 @@ def ablation_section(sweeps):
         allrows[frm] = rows
         w.append("**From `%s`**\n" % frm)
         w.append("| switch flipped | %s | %s | published behaviour? |\n|---|---|---|---|" % (CASE_LABEL["best"], CASE_LABEL["tau1"]))
-        order = ["none"] + sorted([v for v in rows if v not in ("none", "minimal")]) + (["minimal"] if "minimal" in rows else [])
-        for v in order:
+        singles = sorted(v for v in rows if v != "none" and "+" not in v)
+        combos = sorted((v for v in rows if "+" in v), key=lambda v: (v.count("+"), v))
+        for v in ["none"] + singles + combos:
             cells = []
             for case in ("best", "tau1"):
                 r = rows[v].get(case)
                 cells.append("%.2f (p %.2g; %d/%d)" % (r["ratio"], r["p"], r["sa"], r["sb"]) if r else "–")
-            w.append("| %s | %s | %s |" % ("none (the preset)" if v == "none" else ("**minimal set**" if v == "minimal" else v),
-                                           " | ".join(cells), "yes" if published_like(rows[v]) else "no"))
+            name = "none (the preset)" if v == "none" else (v.replace("+", " + ") + " (together)" if "+" in v else v)
+            w.append("| %s | %s | %s |" % (name, " | ".join(cells), "yes" if published_like(rows[v]) else "no"))
         w.append("")
     w.extend(ablation_reading(allrows, sweeps))
     name = ablation_plot(allrows)
@@ -654,26 +655,32 @@ def ablation_reading(allrows, sweeps):
     w = []
     p = allrows.get("paper", {})
     r = allrows.get("reference", {})
+    if r:
+        broken = sorted(v for v in r if v != "none" and not published_like(r[v]))
+        w.append("- From `reference`: flipping one switch alone to the paper's text loses the published behaviour for: %s; "
+                 "the other switches keep it.\n" % (", ".join(broken) or "none"))
     if p:
         base = p.get("none", {}).get("best")
-        single = [v for v in p if v not in ("none", "minimal") and published_like(p[v])]
-        gains = sorted(((p[v]["best"]["ratio"], v) for v in p if v not in ("none", "minimal") and "best" in p[v]))
-        w.append("- From `paper` (best-case ratio %.2f): switches that alone restore the published behaviour: %s. The "
-                 "largest single improvements of the best-case ratio: %s.\n" % (
-                     base["ratio"] if base else float("nan"), ", ".join(single) or "none",
-                     ", ".join("%s %.2f" % (v, x) for x, v in gains[:3])))
-        if "minimal" in p:
-            from importlib import util
-            spec = util.spec_from_file_location("make_studies", os.path.join(ROOT, "experiments", "make_studies.py"))
-            ms = util.module_from_spec(spec)
-            spec.loader.exec_module(ms)
-            ok = published_like(p["minimal"])
-            w.append("- The set flipped together in the `minimal` row (%s): %s.\n" % (
-                ", ".join(ms.MINIMAL), "restores the published behaviour" if ok else "does **not** restore the published behaviour"))
-    if r:
-        broken = [v for v in r if v != "none" and not published_like(r[v])]
-        w.append("- From `reference`: flipping one switch alone to the paper's text loses the published behaviour for: %s; "
-                 "the other switches keep it.\n" % (", ".join(sorted(broken)) or "none"))
+        single = [v for v in p if v != "none" and "+" not in v and published_like(p[v])]
+        gains = sorted((p[v]["best"]["ratio"], v) for v in p if v != "none" and "+" not in v and "best" in p[v])
+        w.append("- From `paper` (best-case ratio %.2f, τe = 1 s ratio %.2f): switches that alone restore the published "
+                 "behaviour: %s. The largest single improvements of the best-case ratio: %s.\n" % (
+                     base["ratio"] if base else float("nan"), p.get("none", {}).get("tau1", {}).get("ratio", float("nan")),
+                     ", ".join(single) or "none", ", ".join("%s %.2f" % (v, x) for x, v in gains[:3])))
+        combos = [v for v in p if "+" in v]
+        good = sorted((v for v in combos + single if published_like(p[v])), key=lambda v: (v.count("+"), v))
+        if combos:
+            if good:
+                k = good[0].count("+") + 1
+                smallest = [v for v in good if v.count("+") + 1 == k]
+                subsets = [v for v in combos if v.count("+") + 1 < k and set(v.split("+")) <= set(smallest[0].split("+"))]
+                w.append("- **The smallest set of switches that restores the published behaviour** (of the sets tried): %s "
+                         "(%d switches). %s\n" % (
+                             " or ".join("{" + v.replace("+", ", ") + "}" for v in smallest), k,
+                             ("None of its subsets tried does (%s)." % ", ".join("{" + v.replace("+", ", ") + "}" for v in subsets))
+                             if subsets and not any(published_like(p[v]) for v in subsets) else ""))
+            else:
+                w.append("- None of the sets of switches tried together restores the published behaviour.\n")
     return w
 
 
