@@ -193,62 +193,90 @@ def sweep_figures(d):
     return result
 
 
+def reversal_parts(c):
+    """'reference__best_forward' -> ('best', 'forward'); old names: '..._replay' -> 'reverse',
+    '..._no_replay' -> 'none'."""
+    tail = c.split("__")[-1]
+    for old, mech in (("_no_replay", "none"), ("_replay", "reverse")):
+        if tail.endswith(old):
+            return tail[: -len(old)], mech
+    case, _, mech = tail.rpartition("_")
+    return case, mech
+
+
 def reversal(times, meta, man, conds, preset, fd, name):
-    """Reversal learning: median and quartiles of time to goal per trial, the move marked;
-    per-trial paired Wilcoxon tests (replay against no replay, for each learning case) and the
-    relearning summaries (trials just before and after the move, the last 10)."""
+    """Reversal learning: median and quartiles of time to goal per trial, one panel per learning
+    case, one line per replay mechanism, the move marked; per-trial paired Wilcoxon tests (each
+    mechanism against no replay) and the relearning summaries (trials just before and after the
+    move, the last 10); the order-vs-content contrasts between the mechanisms after the move."""
     cfg = config_of(man, conds[0])
     move = int(cfg["goal.move_after_trial"])
     timeout = float(cfg["trial.timeout"])
-    fig, ax = plt.subplots(figsize=(7.2, 4.2))
-    for c in conds:
-        t = times[c]
-        q1, med, q3 = np.percentile(t, [25, 50, 75], axis=0)
-        x = np.arange(1, t.shape[1] + 1)
-        line, = ax.plot(x, med, lw=2, label=label(meta[c]))
-        ax.fill_between(x, q1, q3, color=line.get_color(), alpha=0.15)
-    ax.axvline(move + 0.5, color="k", ls="--", lw=1)
-    ax.text(move + 0.7, ax.get_ylim()[1] * 0.95, "goal moves to (%s, %s)" % (cfg["goal.moved_x"], cfg["goal.moved_y"]),
-            va="top", fontsize=8)
-    ax.axhline(timeout, color="grey", ls=":", lw=1)
-    ax.set_xlabel("trial")
-    ax.set_ylabel("time to goal (s): median, quartiles")
-    ax.set_title("%s (%s preset): goal (%s, %s) until trial %d" % (name, preset, cfg["goal.x"], cfg["goal.y"], move))
-    ax.legend(fontsize=8)
+    cases = sorted({reversal_parts(c)[0] for c in conds})
+    fig, axs = plt.subplots(1, len(cases), figsize=(6.0 * len(cases), 4.2), sharey=True, squeeze=False)
+    for ax, case in zip(axs[0], cases):
+        for c in [c for c in conds if reversal_parts(c)[0] == case]:
+            t = times[c]
+            q1, med, q3 = np.percentile(t, [25, 50, 75], axis=0)
+            x = np.arange(1, t.shape[1] + 1)
+            line, = ax.plot(x, med, lw=2, label=reversal_parts(c)[1])
+            ax.fill_between(x, q1, q3, color=line.get_color(), alpha=0.12)
+        ax.axvline(move + 0.5, color="k", ls="--", lw=1)
+        ax.axhline(timeout, color="grey", ls=":", lw=1)
+        c0 = next(c for c in conds if reversal_parts(c)[0] == case)
+        ax.set_title("%s: τe = %s s, η = %s" % (case, config_of(man, c0)["learn.tau_e"], config_of(man, c0)["learn.eta"]), fontsize=9)
+        ax.set_xlabel("trial")
+        ax.legend(fontsize=8, title="replay")
+    axs[0][0].set_ylabel("time to goal (s): median, quartiles")
+    fig.suptitle("%s (%s preset): goal (%s, %s) until trial %d, then (%s, %s) (dashed line)" % (
+        name, preset, cfg["goal.x"], cfg["goal.y"], move, cfg["goal.moved_x"], cfg["goal.moved_y"]), fontsize=10)
     save(fig, fd, "%s_%s" % (name, preset))
-    out = {"move_after_trial": move, "timeout": timeout, "conditions": {}, "tests": {}}
+    out = {"move_after_trial": move, "timeout": timeout, "conditions": {}, "tests": {}, "contrasts": {}}
     n_after = min(5, next(iter(times.values())).shape[1] - move)
+    after = lambda t: t[:, move:move + n_after].mean(1)  # noqa: E731
     for c in conds:
         t = times[c]
         out["conditions"][c] = {
-            "label": label(meta[c]),
+            "label": "%s, %s" % reversal_parts(c),
             "before_mean": float(t[:, max(0, move - 5):move].mean()),
             "after_mean": float(t[:, move:move + n_after].mean()),
             "first_after_timeouts": int((t[:, move] >= timeout - 1e-9).sum()),
             "last10_mean": float(last10(t)[0].mean()),
             "experiments": int(t.shape[0]),
         }
-    for c in conds:  # replay condition c against its no-replay twin
-        if not c.endswith("_replay") or c.endswith("_no_replay"):
-            continue
-        twin = c[: -len("_replay")] + "_no_replay"
-        if twin not in times or times[twin].shape != times[c].shape:
+    by = {reversal_parts(c): c for c in conds}
+    for (case, mech), c in sorted(by.items()):  # each mechanism against no replay
+        twin = by.get((case, "none"))
+        if mech == "none" or not twin or times[twin].shape != times[c].shape:
             continue
         ta, tb = times[c], times[twin]
         ps = wilcoxon_per_trial(ta, tb)
-        after = lambda t: t[:, move:move + n_after].mean(1)  # noqa: E731
-        try:
-            p_after = float(stats.wilcoxon(after(ta), after(tb)).pvalue)
-        except ValueError:
-            p_after = 1.0
         out["tests"][c] = {"against": twin, "p_per_trial": ps,
                            "significant_trials": [i + 1 for i, p in enumerate(ps) if p < 0.05],
-                           "after_ratio": float(after(ta).mean() / after(tb).mean()), "p_after": p_after}
+                           "after_ratio": float(after(ta).mean() / after(tb).mean()),
+                           "p_after": paired_p(after(ta), after(tb))}
         with open(os.path.join(fd, "wilcoxon_%s_%s.csv" % (name, c)), "w") as f:
             f.write("trial,replay_median_s,no_replay_median_s,p\n")
             for i, p in enumerate(ps):
                 f.write("%d,%.4g,%.4g,%.4g\n" % (i + 1, np.median(ta[:, i]), np.median(tb[:, i]), p))
+    for case in cases:  # order (reverse vs forward) and content (vs shuffled)
+        for m1, m2 in (("reverse", "forward"), ("reverse", "shuffled"), ("forward", "shuffled")):
+            c1, c2 = by.get((case, m1)), by.get((case, m2))
+            if not c1 or not c2:
+                continue
+            out["contrasts"]["%s: %s vs %s" % (case, m1, m2)] = {
+                "ratio_after": float(after(times[c1]).mean() / after(times[c2]).mean()),
+                "p_after": paired_p(after(times[c1]), after(times[c2])),
+                "ratio_last10": float(last10(times[c1])[0].mean() / last10(times[c2])[0].mean()),
+                "p_last10": paired_p(last10(times[c1])[0], last10(times[c2])[0])}
     return out
+
+
+def paired_p(a, b):
+    try:
+        return float(stats.wilcoxon(a, b).pvalue)
+    except ValueError:
+        return 1.0
 
 
 def fig5(times, meta, conds, preset, fd):

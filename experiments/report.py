@@ -88,6 +88,28 @@ def cmp_row(arr, a, b):
     return la.mean(), np.median(la), stuck(arr[a], a), lb.mean(), np.median(lb), stuck(arr[b], b), la.mean() / lb.mean(), p
 
 
+def reversal_reading(rv, move):
+    """What the reversal sweep says, in words computed from its tests."""
+    out = []
+    for case in sorted({c.split("__")[-1].rpartition("_")[0] for c in rv["conditions"]}):
+        t = {c.split("__")[-1].rpartition("_")[2]: v for c, v in rv["tests"].items() if c.split("__")[-1].startswith(case + "_")}
+        k = {n.split(": ")[1]: v for n, v in rv["contrasts"].items() if n.startswith(case + ":")}
+        if "reverse" not in t:
+            continue
+        rev = t["reverse"]
+        verdict = ("speeds up" if rev["after_ratio"] < 1 and rev["p_after"] < 0.05 else
+                   "slows down" if rev["after_ratio"] > 1 and rev["p_after"] < 0.05 else "does not significantly change")
+        order = k.get("reverse vs forward")
+        content = k.get("reverse vs shuffled")
+        sig = lambda x: x is not None and x["p_after"] < 0.05  # noqa: E731
+        out.append("- **%s**: reverse replay %s relearning after the move (%.2f of no replay, p = %.2g). Order: reverse "
+                   "against forward %s; content: reverse against shuffled %s." % (
+                       case, verdict, rev["after_ratio"], rev["p_after"],
+                       ("%.2f, p = %.2g (%s)" % (order["ratio_after"], order["p_after"], "differs" if sig(order) else "no significant difference")) if order else "–",
+                       ("%.2f, p = %.2g (%s)" % (content["ratio_after"], content["p_after"], "differs" if sig(content) else "no significant difference")) if content else "–"))
+    return "\n".join(out) + "\n"
+
+
 def main(sweeps, validation):
     out = []
     w = out.append
@@ -311,32 +333,36 @@ def main(sweeps, validation):
         n = next(iter(arr.values())).shape
         w("## Reversal learning: the goal moves (new; the paper has no such experiment)\n")
         w("`experiments/reversal.ini`: reference preset, fast engine, %d paired experiments × %d trials; the goal "
-          "square is at (%s, %s) for trials 1–%d and at (%s, %s) from trial %d on (`task.kind = reversal`). "
-          "Replay against no replay for the paper's best case (τe = 0.04 s, η = 1) and for τe = 1 s, η = 0.01. "
-          "Means over experiments; 'after' = the 5 trials after the move; the first trial after the move "
-          "counts the experiments that time out.\n" % (n[0], n[1], cfg["goal.x"], cfg["goal.y"], move,
-                                                       cfg["goal.moved_x"], cfg["goal.moved_y"], move + 1))
+          "square is at (%s, %s) for trials 1–%d and at (%s, %s) from trial %d on (`task.kind = reversal`). Each "
+          "replay mechanism (`replay.mechanism`, docs/model.md): **reverse** (the paper's: the goal's place input "
+          "injected, the network's own dynamics replay the path backwards), **forward** (the last %s cells of the path "
+          "injected from its start to the goal, %s s each), **shuffled** (the same cells in a random order: the "
+          "content without the order) and **none** (the non-replay model), for the paper's best case "
+          "(τe = 0.04 s, η = 1) and for τe = 1 s, η = 0.01. Means over experiments; 'after' = the %d trials after the "
+          "move; the first trial after the move counts the experiments that time out.\n" % (
+              n[0], n[1], cfg["goal.x"], cfg["goal.y"], move, cfg["goal.moved_x"], cfg["goal.moved_y"], move + 1,
+              cfg.get("replay.cells", "–"), cfg.get("replay.cell_duration", "–"), min(5, n[1] - move)))
         w("| condition | trials %d–%d | trials %d–%d (after) | timeouts in trial %d | last 10 | stuck |\n|---|---|---|---|---|---|"
           % (max(1, move - 4), move, move + 1, move + 5, move + 1))
         for c, r in rv["conditions"].items():
             w("| %s | %.1f s | %.1f s | %d of %d | %.1f s | %d |" % (r["label"], r["before_mean"], r["after_mean"],
                                                               r["first_after_timeouts"], r["experiments"], r["last10_mean"],
                                                               stuck(arr[c], c)))
-        w("")
+        w("\n**Each mechanism against no replay** (after-move ratio; Wilcoxon on the per-experiment means of the "
+          "trials after the move; per-trial p < 0.05, uncorrected):\n")
         for c, t in rv["tests"].items():
             late = [k for k in t["significant_trials"] if k > move]
             early = [k for k in t["significant_trials"] if k <= move]
-            w("- %s against %s: after the move replay/no-replay = %.2f (Wilcoxon on the per-experiment means of "
-              "trials %d–%d, p = %.3g); per-trial Wilcoxon p < 0.05 (uncorrected) in trials %s before and %s after the move."
-              % (meta[c]["condition"].split("__")[-1], t["against"].split("__")[-1], t["after_ratio"], move + 1, move + 5,
-                 t["p_after"], early or "none", late or "none"))
-        w(fig(d, "reversal_reference", "Reversal: median and quartiles of time to goal per trial; the dashed line is the move"))
-        w("Reading: a network that has learnt the first goal well (replay at τe = 0.04 s, η = 1, or either model "
-          "at τe = 1 s) first perseverates (the timeouts in the first trial after the move) and "
-          "relearns within a few trials; the network that learnt least (no replay at τe = 0.04 s, η = 1) is "
-          "barely disturbed. Whether reverse replay speeds up *relearning* is answered by the 'after' "
-          "comparisons above. The order-vs-content question (forward or shuffled replay) needs the pluggable "
-          "replay mechanisms, which are not built yet.\n")
+            w("- %s: after the move %.2f (p = %.3g); significant trials %s before and %s after the move."
+              % (rv["conditions"][c]["label"], t["after_ratio"], t["p_after"], early or "none", late or "none"))
+        if rv.get("contrasts"):
+            w("\n**Order and content** (ratios of means, paired Wilcoxon p):\n")
+            w("| contrast | after the move | last 10 |\n|---|---|---|")
+            for k, t in rv["contrasts"].items():
+                w("| %s | %.2f (p %.2g) | %.2f (p %.2g) |" % (k, t["ratio_after"], t["p_after"], t["ratio_last10"], t["p_last10"]))
+            w("")
+            w(reversal_reading(rv, move))
+        w(fig(d, "reversal_reference", "Reversal: median and quartiles of time to goal per trial, one line per replay mechanism; the dashed line is the move"))
 
     # ---- both engines, the best cases at scale, the switch ablation, the sensitivity study
     sci, _ = science.sections(sweeps, validation)
