@@ -139,173 +139,227 @@ double outside_target(ExperimentObserver& obs, const ExperimentSpec& spec, int t
 }
 
 // ------------------------------------------------------------------------------------------
-// Reference protocol: the published 10 ms loop.
-ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spec, ExperimentObserver* obs,
-                               const std::atomic<bool>* stop) {
-  const model::Network net(p);
-  const std::vector<double> W0 = initial_weights(p, net, spec);
-  integrate::PublishedStepper st(net, W0.data());
-  ReplayDraws replay_draws(replay_stream(spec));
-  st.set_replay_draws(&replay_draws);
-  Rng starts(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), kStreamStarts});
-  Rng drng(spec.seed, {spec.condition, std::uint64_t(spec.index), kStreamDecisions});
-  DecisionMaker dm(net, drng);
-  auto body = make_body(p);
-  const Manoeuvre man(p);
-  const double dt = p.dt, rdt = p.robot_time_per_iteration;
-  // Decisions every decision.interval of network-iteration time (published) or of robot time
-  // (protocol.decision_clock); each iteration advances dt of the one and rdt of the other.
-  const bool robot_decisions = p.decision_clock == model::DecisionClock::robot;
-  const double decision_dt = robot_decisions ? rdt : dt;
-  const long per_decision = std::max(1L, std::lround(p.decision_interval / decision_dt));
-  const bool drive_at_goal = p.reward_motion == model::RewardMotion::driving;
-  const Task task(p);
-  const long timeout_iters = std::lround(task.timeout() / dt);
-  const bool sample_mode = p.exploration_y == model::ExplorationY::sample;
-  const bool poses = obs && obs->wants_poses();
-  std::vector<double> held(kAction, 0.0);
+// Reference protocol: the published 10 ms loop. One iteration (docs/model.md §N8.1): the goal
+// test (the reward period follows), the timeout test, the sonar test (the wall manoeuvre
+// follows), the network step, a decision when due, the move.
+class ReferenceLoop {
+ public:
+  ReferenceLoop(const model::Params& p, const ExperimentSpec& spec, ExperimentObserver* obs, const std::atomic<bool>* stop)
+      : p_(p), spec_(spec), obs_(obs), stop_(stop), net_(p), W0_(initial_weights(p, net_, spec)), st_(net_, W0_.data()),
+        replay_draws_(replay_stream(spec)),
+        starts_(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), kStreamStarts}),
+        drng_(spec.seed, {spec.condition, std::uint64_t(spec.index), kStreamDecisions}), dm_(net_, drng_),
+        body_(make_body(p)), man_(p), task_(p), dt_(p.dt), rdt_(p.robot_time_per_iteration),
+        decision_dt_(p.decision_clock == model::DecisionClock::robot ? rdt_ : dt_),
+        per_decision_(std::max(1L, std::lround(p.decision_interval / decision_dt_))),
+        timeout_iters_(std::lround(task_.timeout() / dt_)),
+        sample_mode_(p.exploration_y == model::ExplorationY::sample), poses_(obs && obs->wants_poses()),
+        act_dt_(obs ? obs->activity_interval() : 0.0), held_(kAction, 0.0) {
+    st_.set_replay_draws(&replay_draws_);
+  }
+
+  ExperimentResult run() {
+    for (int trial = 1; trial <= spec_.trials; ++trial) {
+      TrialRecord rec;
+      if (!run_trial(trial, rec)) {
+        res_.interrupted = true;
+        return res_;
+      }
+      st_.check_finite(trial);
+      st_.reset_trial();
+      res_.trials.push_back(rec);
+      if (obs_) obs_->trial_done(spec_, rec, st_.W());
+    }
+    res_.simulated_seconds = robot_clock_;
+    res_.W_final.assign(st_.W(), st_.W() + kSyn);
+    return res_;
+  }
+
+ private:
+  // The trial in progress.
+  struct Trial {
+    int n = 0;
+    double target = 0;  // target heading
+    long it = 0;        // exploration iterations (the trial's network clock)
+    int wall_streak = 0;
+    double robot = 0;   // robot seconds of exploration
+    DecisionStats ds;
+    PinDetector pins;
+  };
+
+  bool stopped() const { return stop_ && stop_->load(std::memory_order_relaxed); }
+
+  // false when interrupted (the trial is then not finished).
+  bool run_trial(int trial, TrialRecord& rec) {
+    const body::Pose s0 = task_.start_pose(trial, starts_);
+    body_->reset(s0);
+    if (obs_ && trial > 1 && task_.moved(trial) && !task_.moved(trial - 1)) obs_->event(spec_, trial, robot_clock_, "goal_moved");
+    Trial t;
+    t.n = trial;
+    t.target = s0.theta;
+    dm_.start_trial(t.target);
+    if (obs_) obs_->trial_start(spec_, trial, st_.W());
+    rec.experiment = spec_.index;
+    rec.trial = trial;
+    while (true) {
+      if (stopped()) return false;
+      const body::Pose q = body_->pose();
+      if (task_.in_goal(trial, q.x, q.y)) {  // goal test (wins over a wall)
+        if (!reward_period(t, q, rec)) return false;
+        break;
+      }
+      if (t.it >= timeout_iters_) {  // timeout test
+        rec.timed_out = true;
+        st_.reset_psi_elig();
+        if (obs_) obs_->event(spec_, trial, robot_clock_, "timeout");
+        break;
+      }
+      if (body_->sonar() < p_.sonar_threshold) {  // sonar test: the wall manoeuvre
+        if (++t.wall_streak > kMaxWallStreak) {     // never leaves the wall: give up the trial
+          rec.timed_out = true;
+          st_.reset_psi_elig();
+          if (obs_) obs_->event(spec_, trial, robot_clock_, "stuck_at_wall");
+          break;
+        }
+        ++rec.wall_hits;
+        if (!wall_manoeuvre(t, q)) return false;
+        continue;
+      }
+      explore_step(t, q);
+    }
+    rec.time_to_goal = rec.timed_out ? task_.timeout() : double(t.it) * dt_;
+    rec.robot_time = t.robot;
+    rec.pinned_s = t.pins.pinned_seconds();
+    t.ds.fill(rec);
+    return true;
+  }
+
+  // R = +1 until the stepper ends the period (reset); the robot stands (or drives on, with
+  // protocol.reward_motion = driving: the stepper reads no pose in this period).
+  bool reward_period(Trial& t, const body::Pose& q, TrialRecord& rec) {
+    const bool drive = p_.reward_motion == model::RewardMotion::driving;
+    if (!drive) body_->command(0, 0);
+    if (obs_) obs_->event(spec_, t.n, robot_clock_, "goal");
+    body::Pose r = q;
+    do {
+      const integrate::StepEvents ev = st_.step(r.x, r.y, r.theta, +1);
+      if (ev.injection_start) ++rec.replays;
+      step_events(t.n, ev);
+      robot_clock_ += rdt_;
+      if (drive) {
+        body_->command(p_.speed, heading_command(p_, t.target, r.theta));
+        body_->step(rdt_);
+        r = body_->pose();
+      }
+      if (poses_) obs_->pose(spec_, t.n, robot_clock_, r, 1);
+      sample(t.n, r, 1);
+    } while (st_.in_reward() && !stopped());
+    return !stopped();
+  }
+
+  // The 50 frozen R = -1 updates, then e and psi reset; the robot backs up and turns with the
+  // network frozen; afterwards the target is the new heading (docs/model.md §N8.4).
+  bool wall_manoeuvre(Trial& t, const body::Pose& q) {
+    if (obs_) obs_->event(spec_, t.n, robot_clock_, "wall");
+    st_.step(q.x, q.y, q.theta, -1);
+    double s = 0;
+    while (s < man_.turn_until - 1e-12) {
+      double v, w, next;
+      man_.command(s, v, w, next);
+      body_->command(v, w);
+      const double h = std::max(std::min(rdt_, next - s), 1e-9);
+      const body::Pose before = body_->pose();
+      body_->step(h);
+      s += h;
+      robot_clock_ += h;
+      moved(t, before, h, v);
+      if (poses_) obs_->pose(spec_, t.n, robot_clock_, body_->pose(), -1);
+      sample(t.n, body_->pose(), -1);
+    }
+    if (stopped()) return false;
+    st_.unfreeze();
+    t.target = body_->pose().theta;
+    return true;
+  }
+
+  // The network step on the current pose, a decision when due (on the y~ just computed), the move.
+  void explore_step(Trial& t, const body::Pose& q) {
+    st_.step(q.x, q.y, q.theta, 0, sample_mode_ ? held_.data() : nullptr);
+    ++t.it;
+    t.wall_streak = 0;
+    if (t.it % per_decision_ == 0) {
+      const Decision d = dm_.decide(st_.ytilde(), q.theta, double(t.it) * decision_dt_);
+      t.ds.add(d);
+      t.target = d.target;
+      if (obs_ && obs_->wants_decisions())
+        t.target = outside_target(*obs_, spec_, t.n, {robot_clock_, double(t.it) * dt_, q, st_.x(), d.target, d.magnitude, d.random_walk},
+                                  t.target);
+      if (sample_mode_) std::copy(dm_.y(), dm_.y() + kAction, held_.begin());
+    }
+    body_->command(p_.speed, heading_command(p_, t.target, q.theta));
+    body_->step(rdt_);
+    robot_clock_ += rdt_;
+    t.robot += rdt_;
+    moved(t, q, rdt_, p_.speed);
+    if (poses_) obs_->pose(spec_, t.n, robot_clock_, body_->pose(), 0);
+    sample(t.n, body_->pose(), 0);
+  }
+
+  void moved(Trial& t, const body::Pose& a, double h, double v) {
+    const body::Pose b = body_->pose();
+    if (t.pins.add(robot_clock_, h, v, std::hypot(b.x - a.x, b.y - a.y)) && obs_) obs_->event(spec_, t.n, robot_clock_, "pinned");
+  }
+
   // Activity: the state after the iteration (or manoeuvre step) whose robot clock reaches the
   // next sample time k * interval; at most one sample per iteration.
-  const double act_dt = obs ? obs->activity_interval() : 0.0;
-  long act_k = 1;
-  auto sample = [&](int trial, double now, const body::Pose& q, int reward) {
-    if (!(act_dt > 0) || now < double(act_k) * act_dt - 1e-9) return;
+  void sample(int trial, const body::Pose& q, int reward) {
+    const double now = robot_clock_;
+    if (!(act_dt_ > 0) || now < double(act_k_) * act_dt_ - 1e-9) return;
     ActivitySample a;
     a.t = now;
     a.pose = q;
     a.reward = reward;
-    a.rates = st.x();
-    net.population_vector(st.ytilde(), a.action_angle, a.action_magnitude);
-    obs->activity(spec, trial, a);
-    act_k = std::max(act_k + 1, long(std::floor(now / act_dt + 1e-9)) + 1);
-  };
-  auto step_events = [&](int trial, double now, const integrate::StepEvents& ev) {
-    if (!obs) return;
-    if (ev.reward_on) obs->event(spec, trial, now, "reward_on");
-    if (ev.injection_start) obs->event(spec, trial, now, "replay_injection_start");
-    if (ev.injection_end) obs->event(spec, trial, now, "replay_injection_end");
-    if (ev.reset) obs->event(spec, trial, now, "reset");
-  };
-
-  ExperimentResult res;
-  double robot_clock = 0;
-  for (int trial = 1; trial <= spec.trials; ++trial) {
-    const body::Pose s0 = task.start_pose(trial, starts);
-    body->reset(s0);
-    if (obs && trial > 1 && task.moved(trial) && !task.moved(trial - 1)) obs->event(spec, trial, robot_clock, "goal_moved");
-    double target = s0.theta;
-    dm.start_trial(target);
-    if (obs) obs->trial_start(spec, trial, st.W());
-    TrialRecord rec;
-    rec.experiment = spec.index;
-    rec.trial = trial;
-    DecisionStats ds;
-    long it = 0;
-    int wall_streak = 0;
-    double trial_robot = 0;
-    PinDetector pins;
-    auto moved = [&](const body::Pose& a, double h, double v) {
-      const body::Pose b = body->pose();
-      if (pins.add(robot_clock, h, v, std::hypot(b.x - a.x, b.y - a.y)) && obs) obs->event(spec, trial, robot_clock, "pinned");
-    };
-    while (true) {
-      if (stop && stop->load(std::memory_order_relaxed)) {
-        res.interrupted = true;
-        return res;
-      }
-      const body::Pose q = body->pose();
-      if (task.in_goal(trial, q.x, q.y)) {  // goal test (wins over a wall)
-        if (!drive_at_goal) body->command(0, 0);
-        if (obs) obs->event(spec, trial, robot_clock, "goal");
-        body::Pose r = q;  // the robot's pose through the reward period
-        do {
-          const integrate::StepEvents ev = st.step(r.x, r.y, r.theta, +1);
-          if (ev.injection_start) ++rec.replays;
-          step_events(trial, robot_clock, ev);
-          robot_clock += rdt;
-          if (drive_at_goal) {  // protocol.reward_motion = driving: it keeps its target heading
-            body->command(p.speed, heading_command(p, target, r.theta));
-            body->step(rdt);
-            r = body->pose();
-          }
-          if (poses) obs->pose(spec, trial, robot_clock, r, 1);
-          sample(trial, robot_clock, r, 1);
-        } while (st.in_reward() && !(stop && stop->load(std::memory_order_relaxed)));
-        if (stop && stop->load(std::memory_order_relaxed)) {  // mid-reward: the trial is not finished
-          res.interrupted = true;
-          return res;
-        }
-        break;
-      }
-      if (it >= timeout_iters) {  // timeout test
-        rec.timed_out = true;
-        st.reset_psi_elig();
-        if (obs) obs->event(spec, trial, robot_clock, "timeout");
-        break;
-      }
-      if (body->sonar() < p.sonar_threshold) {  // sonar test: the wall manoeuvre
-        if (++wall_streak > kMaxWallStreak) {       // never leaves the wall: give up the trial
-          rec.timed_out = true;
-          st.reset_psi_elig();
-          if (obs) obs->event(spec, trial, robot_clock, "stuck_at_wall");
-          break;
-        }
-        ++rec.wall_hits;
-        if (obs) obs->event(spec, trial, robot_clock, "wall");
-        st.step(q.x, q.y, q.theta, -1);  // the 50 R = -1 updates, then e and psi reset
-        double s = 0;
-        while (s < man.turn_until - 1e-12) {
-          double v, w, next;
-          man.command(s, v, w, next);
-          body->command(v, w);
-          const double h = std::max(std::min(rdt, next - s), 1e-9);
-          const body::Pose before = body->pose();
-          body->step(h);
-          s += h;
-          robot_clock += h;
-          moved(before, h, v);
-          if (poses) obs->pose(spec, trial, robot_clock, body->pose(), -1);
-          sample(trial, robot_clock, body->pose(), -1);
-        }
-        if (stop && stop->load(std::memory_order_relaxed)) {
-          res.interrupted = true;
-          return res;
-        }
-        st.unfreeze();
-        target = body->pose().theta;  // docs/model.md §N8.4
-        continue;
-      }
-      st.step(q.x, q.y, q.theta, 0, sample_mode ? held.data() : nullptr);  // network step
-      ++it;
-      wall_streak = 0;
-      if (it % per_decision == 0) {  // decision, on the y~ just computed
-        const Decision d = dm.decide(st.ytilde(), q.theta, double(it) * decision_dt);
-        ds.add(d);
-        target = d.target;
-        if (obs && obs->wants_decisions())
-          target = outside_target(*obs, spec, trial, {robot_clock, double(it) * dt, q, st.x(), d.target, d.magnitude, d.random_walk}, target);
-        if (sample_mode) std::copy(dm.y(), dm.y() + kAction, held.begin());
-      }
-      body->command(p.speed, heading_command(p, target, q.theta));  // move
-      body->step(rdt);
-      robot_clock += rdt;
-      trial_robot += rdt;
-      moved(q, rdt, p.speed);
-      if (poses) obs->pose(spec, trial, robot_clock, body->pose(), 0);
-      sample(trial, robot_clock, body->pose(), 0);
-    }
-    rec.time_to_goal = rec.timed_out ? task.timeout() : double(it) * dt;
-    rec.robot_time = trial_robot;
-    rec.pinned_s = pins.pinned_seconds();
-    ds.fill(rec);
-    st.check_finite(trial);
-    st.reset_trial();
-    res.trials.push_back(rec);
-    if (obs) obs->trial_done(spec, rec, st.W());
+    a.rates = st_.x();
+    net_.population_vector(st_.ytilde(), a.action_angle, a.action_magnitude);
+    obs_->activity(spec_, trial, a);
+    act_k_ = std::max(act_k_ + 1, long(std::floor(now / act_dt_ + 1e-9)) + 1);
   }
-  res.simulated_seconds = robot_clock;
-  res.W_final.assign(st.W(), st.W() + kSyn);
-  return res;
+
+  void step_events(int trial, const integrate::StepEvents& ev) {
+    if (!obs_) return;
+    if (ev.reward_on) obs_->event(spec_, trial, robot_clock_, "reward_on");
+    if (ev.injection_start) obs_->event(spec_, trial, robot_clock_, "replay_injection_start");
+    if (ev.injection_end) obs_->event(spec_, trial, robot_clock_, "replay_injection_end");
+    if (ev.reset) obs_->event(spec_, trial, robot_clock_, "reset");
+  }
+
+  const model::Params& p_;
+  const ExperimentSpec& spec_;
+  ExperimentObserver* obs_;
+  const std::atomic<bool>* stop_;
+  const model::Network net_;
+  const std::vector<double> W0_;
+  integrate::PublishedStepper st_;
+  ReplayDraws replay_draws_;
+  Rng starts_, drng_;
+  DecisionMaker dm_;
+  std::unique_ptr<body::Body> body_;
+  const Manoeuvre man_;
+  const Task task_;
+  const double dt_, rdt_, decision_dt_;  // decisions on network-iteration or robot time (protocol.decision_clock)
+  const long per_decision_, timeout_iters_;
+  const bool sample_mode_, poses_;
+  const double act_dt_;
+  long act_k_ = 1;
+  std::vector<double> held_;
+  double robot_clock_ = 0;
+  ExperimentResult res_;
+};
+
+ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spec, ExperimentObserver* obs,
+                               const std::atomic<bool>* stop) {
+  ReferenceLoop loop(p, spec, obs, stop);
+  return loop.run();
 }
 
 // ------------------------------------------------------------------------------------------
