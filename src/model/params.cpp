@@ -13,6 +13,7 @@
 
 #include "common/errors.hpp"
 #include "model/replay/mechanism.hpp"
+#include "model/task/kind.hpp"
 
 namespace revreplay::model {
 namespace {
@@ -121,8 +122,7 @@ std::vector<ParamSpec> build_table() {
       real(&P::goal_x, "goal.x", 0.0, "m", -100, 100, false, "goal square centre x"),
       real(&P::goal_y, "goal.y", 0.7, "m", -100, 100, false, "goal square centre y"),
       real(&P::goal_half_width, "goal.half_width", 0.15, "m", 0, 100, true, "goal square half width"),
-      choice(&P::task_kind, "task.kind", TaskKind::water_maze, {"water_maze", "reversal"},
-             "the task (sim/task.hpp): the paper's water maze, one hidden goal for every trial; or reversal learning, the goal moves to (goal.moved_x, goal.moved_y) after trial goal.move_after_trial"),
+      choice(&P::task_kind, "task.kind", 0, task::names(), task::documentation()),
       real(&P::goal_moved_x, "goal.moved_x", -0.6, "m", -100, 100, false, "reversal task: goal square centre x after the move"),
       real(&P::goal_moved_y, "goal.moved_y", 0.3, "m", -100, 100, false, "reversal task: goal square centre y after the move"),
       integer(&P::goal_move_after, "goal.move_after_trial", 15, "", 0, 1000000,
@@ -283,12 +283,7 @@ void validate(const Params& p) {
     fail("protocol.reward_motion = driving applies to the published loop only (numerics.integrator = euler, numerics.euler_scheme = published)");
   if (p.body_model != BodyModel::ode && p.wall_contact != WallContact::disc)
     fail("body.wall_contact = box needs body.model = ode (the kinematic body's footprint is a disc)");
-  if (p.task_kind == TaskKind::reversal) {
-    const double cx = std::fabs(p.goal_moved_x) + p.goal_half_width, cy = std::fabs(p.goal_moved_y) + p.goal_half_width;
-    if (std::hypot(cx, cy) >= p.arena_radius)
-      fail("task.kind = reversal: the moved goal square at (" + num(p.goal_moved_x) + ", " + num(p.goal_moved_y) +
-           ") with half width " + num(p.goal_half_width) + " does not fit inside the arena (radius " + num(p.arena_radius) + ")");
-  }
+  task::kind(p).validate(p);
 }
 
 std::string parameters_markdown() {

@@ -51,7 +51,6 @@ enum class RewardMotion { stopped, driving };
 enum class WallContact { disc, box };
 enum class Integrator { cvode, euler };
 enum class BodyModel { ode, kinematic };
-enum class TaskKind { water_maze, reversal };
 enum class Method { adams, bdf };
 enum class Precond { none, jacobi };
 
@@ -84,7 +83,7 @@ struct Params {
   TrialReset trial_reset;
   WallNetwork wall_network;
   // --- task (docs/model.md §N1) ---
-  TaskKind task_kind;
+  int task_kind;  // index into model/task/registry.cpp's list (task.kind)
   double arena_radius, goal_x, goal_y, goal_half_width;
   double goal_moved_x, goal_moved_y;  // reversal: the goal after trial goal_move_after
   int goal_move_after;

@@ -1,10 +1,8 @@
 // The task the robot is set (docs/model.md, task geometry): the arena, the goal region of each
 // trial, the start pose of each trial and the timeout. Both closed loops, the event location and
-// the pinning diagnostic ask the task, never the parameters directly, so a new task is one new
-// case here (and its parameters in model/params):
-//   water_maze  the paper's task: a hidden square goal at (goal.x, goal.y) in every trial;
-//   reversal    the same until trial goal.move_after_trial, then the goal moves to
-//               (goal.moved_x, goal.moved_y) for the remaining trials.
+// the pinning diagnostic ask the task, never the parameters directly. Where the goal of a trial
+// is comes from the registered task kind (model/task/kind.hpp: water_maze, reversal; a new task
+// is one file there plus a registration line); the rest is the same for every kind.
 // Start poses: trial 1 at (start.first_x, start.first_y, start.first_theta); later trials
 // uniform in x in [-start.x_half, start.x_half], y in (start.y_min, start.y_max], heading in
 // [0, 2 pi), drawn from the experiment's start stream (the same draws for every task).
@@ -12,36 +10,33 @@
 
 #include "body/body.hpp"
 #include "model/params.hpp"
+#include "model/task/kind.hpp"
 
 namespace revreplay::sim {
 
 class Rng;
 
-struct GoalRegion {
-  double x = 0, y = 0, half_width = 0;  // a square, centre and half width (m)
-};
+using model::task::GoalRegion;
 
 class Task {
  public:
   explicit Task(const model::Params& p);
 
-  model::TaskKind kind() const { return kind_; }
   // The goal of trial n (1-based).
-  const GoalRegion& goal(int trial) const { return moved(trial) ? moved_ : goal_; }
-  bool moved(int trial) const { return kind_ == model::TaskKind::reversal && trial > move_after_; }
+  GoalRegion goal(int trial) const { return kind_.goal(p_, trial); }
+  // Whether trial n's goal differs from the first trial's (the goal_moved event is the first
+  // trial for which it does).
+  bool moved(int trial) const;
   bool in_goal(int trial, double x, double y) const;
   // Goal witness: max(|x - gx|, |y - gy|) - half width (negative inside), 1-Lipschitz in position.
   double goal_witness(int trial, const body::Pose& q) const;
   body::Pose start_pose(int trial, Rng& rng) const;
-  double timeout() const { return timeout_; }
-  double arena_radius() const { return arena_radius_; }
+  double timeout() const { return p_.timeout; }
+  double arena_radius() const { return p_.arena_radius; }
 
  private:
-  model::TaskKind kind_;
-  GoalRegion goal_, moved_;
-  int move_after_;
-  double timeout_, arena_radius_;
-  double start1_x_, start1_y_, start1_theta_, start_x_half_, start_y_min_, start_y_max_;
+  const model::Params p_;  // a copy: a Task may outlive the parameters it was built from
+  const model::task::Kind& kind_;
 };
 
 }  // namespace revreplay::sim
