@@ -367,7 +367,8 @@ def main(sweeps, validation):
     # ---- both engines, the best cases at scale, the switch ablation, the sensitivity study
     sci, _ = science.sections(sweeps, validation)
     out.extend(sci)
-    for name in ("best_1000", "ablation_from_paper", "ablation_from_reference", "sensitivity", "fig5_grid_default", "best_1000_default"):
+    for name in ("best_1000", "ablation_from_paper", "ablation_from_reference", "sensitivity", "sensitivity_box", "fig5_grid_default",
+                 "best_1000_default"):
         mp = os.path.join(sweeps, name, "manifest.json")
         if os.path.exists(mp):
             walls.append((name, wall(json.load(open(mp)))))
@@ -398,7 +399,13 @@ def main(sweeps, validation):
     w("## Wall time of each sweep on this 2-core machine (2 threads)\n")
     w("| sweep | wall time |\n|---|---|")
     for name, t in walls:
-        w("| %s | %.0f s |" % (name, t))
+        mp = os.path.join(sweeps, name, "manifest.json")
+        run = json.load(open(mp)).get("run", {}) if os.path.exists(mp) else {}
+        note = ""
+        if run.get("resumed"):
+            note = " (this run resumed %d of its %d items from an interrupted earlier run, whose time is not counted)" % (
+                run["resumed"], run.get("items", 0))
+        w("| %s | %.0f s%s |" % (name, t, note))
     open(os.path.join(DOCS, "results.md"), "w").write("\n".join(out) + "\n")
     print("wrote docs/results.md")
 

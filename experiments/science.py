@@ -148,12 +148,13 @@ def bootstrap_ci(a, b, stat, seed=14, n=9999):
     return float(res.confidence_interval.low), float(res.confidence_interval.high)
 
 
-def compare(sw, a, b):
-    """replay condition a against non-replay b: last-10 means, medians, stuck, ratio, paired p."""
-    la, lb = last10(sw.t[a]), last10(sw.t[b])
-    return dict(ra=la.mean(), rma=np.median(la), sa=stuck(sw.out[a]), nb=lb.mean(), nmb=np.median(lb),
-                sb=stuck(sw.out[b]), ratio=la.mean() / lb.mean(), p=wilcoxon(la, lb),
-                toa=sw.out[a].mean(), tob=sw.out[b].mean())
+def compare(sw, a, b, n=None):
+    """replay condition a against non-replay b (their first n experiments): last-10 means,
+    medians, stuck, ratio, paired p, timeout fractions."""
+    ta, tb, oa, ob = sw.t[a][:n], sw.t[b][:n], sw.out[a][:n], sw.out[b][:n]
+    la, lb = last10(ta), last10(tb)
+    return dict(ra=la.mean(), rma=np.median(la), sa=stuck(oa), nb=lb.mean(), nmb=np.median(lb),
+                sb=stuck(ob), ratio=la.mean() / lb.mean(), p=wilcoxon(la, lb), toa=oa.mean(), tob=ob.mean(), n=len(la))
 
 
 def per_trial_p(ta, tb):
@@ -365,7 +366,9 @@ def engines_section(sweeps, validation):
             items = g.manifest.get("run", {}).get("items", 0)
             eng = "default" if nm.endswith("_default") else "fast"
             w.append("| %s | %s | %d | %.0f s | %.0f s (%.1f min) | %.0f× |" % (nm, eng, items, g.simulated(), g.wall(), g.wall() / 60, g.simulated() / g.wall()))
-    w.append("\n(fig5_grid runs both presets; the others the reference preset only.)\n")
+    w.append("\n(fig5_grid runs both presets; the others the reference preset only. A sweep's wall time is that of its "
+             "own run: when `scripts/results.sh` runs alone it has the 2 cores to itself; sweeps run side by side share them, "
+             "and the real-time factor falls accordingly — the README's speed table gives the uncontended speeds.)\n")
     claims = {k: claims_for(grids[k], bests.get(k)) for k in ("fast", "default") if grids.get(k)}
     w.append("**The paper's claims on each engine** (criteria as in the claims table below; grid seed 5, best cases seed 6)\n")
     w.append("| claim | fast engine | default engine |\n|---|---|---|")
@@ -723,11 +726,11 @@ MECH_TEXT = {
 }
 
 
-def sens_ratio(sw, mech, tau, eta):
+def sens_ratio(sw, mech, tau, eta, n=None):
     tag = "tau%s_eta%s" % (tau.replace(".", "p"), eta.replace(".", "p"))
     a, b = "reference__%s__%s__replay" % (mech, tag), "reference__%s__%s__no_replay" % (mech, tag)
-    if a in sw.t and b in sw.t:
-        return compare(sw, a, b)
+    if sw and a in sw.t and b in sw.t:
+        return compare(sw, a, b, n)
     return None
 
 
@@ -741,7 +744,9 @@ def sensitivity_section(sweeps):
              "while ours shows replay helping by 12–50 %; (b) at large τe with large η the authors' robots time out "
              "several times more often than ours. `experiments/sensitivity.ini` (written by "
              "`experiments/make_studies.py`) measures each mechanism that could explain them on the affected cells: "
-             "reference preset on the published 10 ms loop, 100 paired experiments × 20 trials per condition.\n")
+             "reference preset on the published 10 ms loop, 100 paired experiments × 20 trials per condition (the box "
+             "contact: `experiments/sensitivity_box.ini`, 40, on the cells of (b) only: a pinned ODE robot is slow to "
+             "simulate).\n")
     mechs = [m for m in MECH_TEXT if sens_ratio(sw, m, *CELLS_A[0])]
     w.append("**(a) replay / non-replay ratio of the last-10 means** (the authors' are closer to 1; * p < 0.05)\n")
     w.append("| mechanism | " + " | ".join("τe %s, η %s" % c for c in CELLS_A) + " | mean shift towards 1 |\n|---|" + "---|" * (len(CELLS_A) + 1))
@@ -767,6 +772,21 @@ def sensitivity_section(sweeps):
             fs.append((r["toa"] + r["tob"]) / b0 if b0 > 0 else np.nan)
         factors[m] = float(np.nanmean(fs)) if np.any(np.isfinite(fs)) else float("nan")
         w.append("| %s | %s | %s |" % (MECH_TEXT[m], " | ".join(cells), "–" if m == "baseline" else "%.2f×" % factors[m]))
+    box = open_sweep(sweeps, "sensitivity_box")
+    if box and sens_ratio(box, "ode_body_box_contact", *CELLS_B[0]):
+        nb = sens_ratio(box, "ode_body_box_contact", *CELLS_B[0])["n"]
+        for ref in ("ode_body", "baseline"):
+            cells, fs = [], []
+            for c in CELLS_B:
+                r, r0 = sens_ratio(box, "ode_body_box_contact", *c), sens_ratio(sw, ref, *c, n=nb)
+                cells.append("%.1f %% / %.1f %%" % (100 * r["toa"], 100 * r["tob"]))
+                b0 = r0["toa"] + r0["tob"]
+                fs.append((r["toa"] + r["tob"]) / b0 if b0 > 0 else np.nan)
+            factors["box_vs_" + ref] = float(np.nanmean(fs)) if np.any(np.isfinite(fs)) else float("nan")
+            if ref == "ode_body":
+                w.append("| %s (`sensitivity_box.ini`, %d experiments) | %s | %.2f× the ODE disc's first %d, %.2f× the baseline's |" % (
+                    MECH_TEXT["ode_body_box_contact"], nb, " | ".join(cells), factors["box_vs_ode_body"], nb, float("nan")))
+        w[-1] = w[-1].replace("nan×", "%.2f×" % factors["box_vs_baseline"])
     w.append("")
     w.extend(sensitivity_reading(sw, mechs, shifts, factors, base))
     name = sensitivity_plot(sw, mechs)
@@ -776,21 +796,27 @@ def sensitivity_section(sweeps):
 
 def sensitivity_reading(sw, mechs, shifts, factors, base):
     w = []
-    towards = [m for m in mechs if m != "baseline" and shifts[m] > 0.03]
-    more_to = [m for m in mechs if m != "baseline" and np.isfinite(factors[m]) and factors[m] > 1.5]
-    same = []
     if "driving_at_goal" in mechs:
-        same = [c for c in CELLS_A + CELLS_B if np.array_equal(
-            sw.t["reference__driving_at_goal__tau%s_eta%s__replay" % (c[0].replace(".", "p"), c[1].replace(".", "p"))],
-            sw.t["reference__baseline__tau%s_eta%s__replay" % (c[0].replace(".", "p"), c[1].replace(".", "p"))])]
-    w.append("- (a) Mechanisms that move the ratios towards 1 by more than 0.03 on average: %s.\n" % (
-        ", ".join("%s (%+.2f)" % (m, shifts[m]) for m in towards) or "**none**"))
-    w.append("- (b) Mechanisms that raise the timeouts by more than 1.5×: %s.\n" % (
+        w.append("- **The noise yardstick.** Driving on through the reward period leaves the network unchanged by construction "
+                 "(the published update order reads no pose then; `Sensitivity.DrivingThroughTheRewardPeriodMovesTheRobotButNotTheNetwork` "
+                 "checks it to the bit), but each condition of a sweep draws its own decision noise, so this row differs from "
+                 "the baseline only by that noise: a mean shift of %+.3f in (a) (single cells move by up to %.2f) and "
+                 "%.2f× the timeouts in (b). Effects of that size are noise.\n" % (
+                     shifts["driving_at_goal"],
+                     max(abs(sens_ratio(sw, "driving_at_goal", *c)["ratio"] - base[c]["ratio"]) for c in CELLS_A),
+                     factors["driving_at_goal"]))
+    noise_a = abs(shifts.get("driving_at_goal", 0.0))
+    noise_b = abs(np.log(factors.get("driving_at_goal", 1.0))) if np.isfinite(factors.get("driving_at_goal", 1.0)) else 0.0
+    towards = [m for m in mechs if m not in ("baseline", "driving_at_goal") and shifts[m] > max(0.03, 3 * noise_a)]
+    more_to = [m for m in mechs if m not in ("baseline", "driving_at_goal") and np.isfinite(factors[m])
+               and np.log(factors[m]) > max(np.log(1.5), 3 * noise_b)]
+    w.append("- (a) Mechanisms that move the ratios towards the authors' (towards 1) by more than three times the noise "
+             "(and at least 0.03): %s.\n" % (", ".join("%s (%+.2f)" % (m, shifts[m]) for m in towards) or "**none**"))
+    w.append("- (b) Mechanisms that raise the timeouts by more than 1.5× (and three times the noise): %s.\n" % (
         ", ".join("%s (%.1f×)" % (m, factors[m]) for m in more_to) or "**none**"))
-    if same:
-        w.append("- The robot driving through the reward period changes nothing (%d of %d cells bit-identical): the "
-                 "published update order reads no pose during the reward period (the place input is off; only the "
-                 "stored injection enters), so where the robot is then cannot matter (docs/model.md §N3).\n" % (len(same), len(CELLS_A + CELLS_B)))
+    if "box_vs_ode_body" in factors:
+        w.append("- (b) The chassis box at the wall instead of the disc: %.1f× the timeouts of the ODE disc body and %.1f× the "
+                 "kinematic baseline's on the same experiments.\n" % (factors["box_vs_ode_body"], factors["box_vs_baseline"]))
     return w
 
 
