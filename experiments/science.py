@@ -467,9 +467,13 @@ def scale_section(sweeps):
     verdict = []
     for k, sw in sws:
         a, b = sw.find(**{"replay.enabled": "true"}), sw.find(**{"replay.enabled": "false"})
-        ntot = sw.t[a].shape[0]
+        ntot = min(sw.t[a].shape[0], sw.t[b].shape[0])  # the paired experiments both conditions finished
+        planned = int(sw.manifest.get("experiments", ntot))
+        if ntot < planned:
+            w.append("*%s engine: %d of the planned %d paired experiments finished (the sweep was stopped for time; "
+                     "`scripts/results.sh` runs all %d); N = %d below is what finished.*\n" % (k, ntot, planned, planned, ntot))
         curves[k] = []
-        for n in [n for n in NS if n <= ntot]:
+        for n in sorted({n for n in NS if n <= ntot} | {ntot}):
             ta, tb = sw.t[a][:n], sw.t[b][:n]
             p = per_trial_p(ta, tb)
             better = np.array([ta[:, i].mean() < tb[:, i].mean() for i in range(ta.shape[1])])
@@ -514,7 +518,7 @@ def scale_section(sweeps):
     w.append(figure_md(name, "Significance against the number of experiments: left, p of the pre-specified last-10 test; "
                              "right, significant trials among 19–30 (raw, Holm, BH), first N of the 1,000 paired experiments"))
     name = per_trial_plot(sws)
-    w.append(figure_md(name, "Per-trial p-values at N = 1,000 (Wilcoxon, Holm-adjusted) and mean times, both engines"))
+    w.append(figure_md(name, "Per-trial p-values over all the paired experiments (Wilcoxon, Holm-adjusted) and mean times, both engines"))
     return w
 
 
@@ -569,11 +573,13 @@ def per_trial_plot(sws):
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
     for k, sw in sws:
         a, b = sw.find(**{"replay.enabled": "true"}), sw.find(**{"replay.enabled": "false"})
-        p = holm(per_trial_p(sw.t[a], sw.t[b]))
-        x = np.arange(1, sw.t[a].shape[1] + 1)
-        ax[0].semilogy(x, np.maximum(p, 1e-300), "o-", ms=3, label=k + " engine")
-        l1, = ax[1].plot(x, sw.t[a].mean(0), lw=2, label="%s, replay" % k)
-        ax[1].plot(x, sw.t[b].mean(0), lw=2, ls="--", color=l1.get_color(), label="%s, non-replay" % k)
+        n = min(sw.t[a].shape[0], sw.t[b].shape[0])
+        ta, tb = sw.t[a][:n], sw.t[b][:n]
+        p = holm(per_trial_p(ta, tb))
+        x = np.arange(1, ta.shape[1] + 1)
+        ax[0].semilogy(x, np.maximum(p, 1e-300), "o-", ms=3, label="%s engine (N = %d)" % (k, n))
+        l1, = ax[1].plot(x, ta.mean(0), lw=2, label="%s, replay" % k)
+        ax[1].plot(x, tb.mean(0), lw=2, ls="--", color=l1.get_color(), label="%s, non-replay" % k)
     ax[0].axhline(0.05, color="grey", lw=1)
     ax[0].axvspan(18.5, 30.5, color="grey", alpha=0.1)
     ax[0].set_xlabel("trial")
@@ -676,7 +682,8 @@ def ablation_reading(allrows, sweeps):
             if good:
                 k = good[0].count("+") + 1
                 smallest = [v for v in good if v.count("+") + 1 == k]
-                subsets = [v for v in combos if v.count("+") + 1 < k and set(v.split("+")) <= set(smallest[0].split("+"))]
+                tried = [v for v in p if v != "none"]
+                subsets = [v for v in tried if v.count("+") + 1 < k and set(v.split("+")) <= set(smallest[0].split("+"))]
                 w.append("- **The smallest set of switches that restores the published behaviour** (of the sets tried): %s "
                          "(%d switches). %s\n" % (
                              " or ".join("{" + v.replace("+", ", ") + "}" for v in smallest), k,
