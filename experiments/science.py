@@ -246,7 +246,7 @@ def claims_for(grid, best):
 
 
 def heatmaps(grids, name):
-    fig, axes = plt.subplots(1, len(grids), figsize=(4.6 * len(grids), 3.6), squeeze=False)
+    fig, axes = plt.subplots(1, len(grids), figsize=(5.4 * len(grids), 3.9), squeeze=False)
     for ax, (title, g) in zip(axes[0], grids):
         m = np.full((len(TAUS), len(ETAS)), np.nan)
         ps = np.ones_like(m)
@@ -265,9 +265,9 @@ def heatmaps(grids, name):
         ax.set_yticks(range(len(TAUS)), TAUS)
         ax.set_xlabel("η")
         ax.set_ylabel("τe (s)")
-        ax.set_title(title, fontsize=9)
+        ax.set_title(title.replace(" (", "\n("), fontsize=9)
     cb = fig.colorbar(im, ax=axes[0].tolist(), shrink=0.85)
-    cb.set_label("replay / non-replay, last-10 mean (log2 colour; blue: replay faster)")
+    cb.set_label("log2 replay / non-replay\n(blue: replay faster)", fontsize=8)
     return save(fig, name)
 
 
@@ -560,12 +560,12 @@ def pvalue_plot(curves):
     ax[0].set_ylabel("p, last-10 test")
     ax[0].legend(fontsize=8)
     ax[1].axhline(8, color="grey", lw=1, ls=":")
-    ax[1].text(40, 8.2, "published: 8 of 12", fontsize=8, color="grey")
+    ax[1].text(1000, 8.2, "published: 8 of 12", fontsize=8, color="grey", ha="right")
     ax[1].set_xscale("log")
     ax[1].set_ylim(-0.3, 12.3)
     ax[1].set_xlabel("experiments N")
     ax[1].set_ylabel("significant trials among 19–30")
-    ax[1].legend(fontsize=7)
+    ax[1].legend(fontsize=7, loc="upper left")
     return save(fig, "scale_significance_vs_n")
 
 
