@@ -85,7 +85,9 @@ test -s "$work/run/main/summary.csv"
 
 say "a CMake project linking revreplay::core"
 cp -r "$here/consumer" "$work/consumer"
-cmake -S "$work/consumer" -B "$work/consumer/build" -DCMAKE_PREFIX_PATH="$P" >/dev/null
+# It asks for the installed binary's own major.minor: the package must be compatible with it.
+ver=$("$P/bin/revreplay" --version | awk '{print $2}' | cut -d. -f1,2)
+cmake -S "$work/consumer" -B "$work/consumer/build" -DCMAKE_PREFIX_PATH="$P" -DREVREPLAY_WANTED="$ver" >/dev/null
 cmake --build "$work/consumer/build" >/dev/null
 "$work/consumer/build/consumer"
 say "passed"
