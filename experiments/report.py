@@ -208,21 +208,14 @@ def main(sweeps, validation):
     d4 = os.path.join(sweeps, "fig4")
     if os.path.exists(os.path.join(d4, "figures", "fig4_weight_change.png")):
         w("## Fig. 4: the weight change of one reward retrieval, non-replay vs replay (τe = 1 s, η = 0.1)\n")
-        try:
-            w0 = np.loadtxt(os.path.join(d4, "weights0.csv"), delimiter=",")
-            th = np.radians(5.0 * np.arange(72))
-            mags = {}
-            for sub in ("no_replay", "replay"):
-                dw = np.loadtxt(os.path.join(d4, sub, "weights_final.csv"), delimiter=",") - w0
-                mags[sub] = np.hypot((dw * np.cos(th)[:, None]).sum(0), (dw * np.sin(th)[:, None]).sum(0))
+        mags = science.fig4_magnitudes(d4)
+        if mags:
             w("One closed-loop trial's path (reference preset) traced twice from the same weights. Summed magnitude of the "
               "population weight-change vectors: %.3f (non-replay) vs %.3f (replay); place cells with a visible change "
               "(> 5 %% of the largest): %d vs %d. Published: larger magnitudes with replay, and vectors near the start "
               "pointing more towards the goal.\n" % (mags["no_replay"].sum(), mags["replay"].sum(),
                                                      int((mags["no_replay"] > 0.05 * mags["no_replay"].max()).sum()),
                                                      int((mags["replay"] > 0.05 * mags["replay"].max()).sum())))
-        except (OSError, ValueError):
-            pass
         w(fig(d4, "fig4_weight_change", "Fig. 4: population weight-change vectors after one reward retrieval; A non-replay, B replay; black: the path"))
 
     # ---- Fig. 5

@@ -322,7 +322,7 @@ def engines_section(sweeps, validation):
         mags = fig4_magnitudes(d4)
         if mags:
             w.append("- Fig. 4, %s (`%s`): summed population weight-change magnitude %.2f (non-replay) vs %.2f (replay)." % (
-                k, "experiments/fig4.sh" + ("" if k == "fast" else " OUT default"), mags[0], mags[1]))
+                k, "experiments/fig4.sh" + ("" if k == "fast" else " OUT default"), mags["no_replay"].sum(), mags["replay"].sum()))
     w.append("")
     # Fig. 5
     w.append("**Fig. 5: the grid on both engines** (replay / non-replay last-10 mean; * p < 0.05)\n")
@@ -388,13 +388,15 @@ def engines_section(sweeps, validation):
 
 
 def fig4_magnitudes(d4):
+    """Fig. 4's population weight-change magnitude per place cell, {"no_replay": array,
+    "replay": array}, from a fig4.sh output directory; None when it is missing or unreadable."""
     try:
         w0 = np.loadtxt(os.path.join(d4, "weights0.csv"), delimiter=",")
         th = np.radians(5.0 * np.arange(72))
-        out = []
+        out = {}
         for sub in ("no_replay", "replay"):
             dw = np.loadtxt(os.path.join(d4, sub, "weights_final.csv"), delimiter=",") - w0
-            out.append(np.hypot((dw * np.cos(th)[:, None]).sum(0), (dw * np.sin(th)[:, None]).sum(0)).sum())
+            out[sub] = np.hypot((dw * np.cos(th)[:, None]).sum(0), (dw * np.sin(th)[:, None]).sum(0))
         return out
     except (OSError, ValueError):
         return None
