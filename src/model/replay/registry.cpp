@@ -1,6 +1,5 @@
 // The registration table of the replay mechanisms (mechanism.hpp).
-#include <stdexcept>
-
+#include "model/registry.hpp"
 #include "model/replay/mechanism.hpp"
 
 namespace revreplay::model::replay {
@@ -20,14 +19,9 @@ REVREPLAY_REPLAY_MECHANISMS(REVREPLAY_DECLARE)
 
 namespace {
 
-struct Entry {
-  std::string name;
-  const Mechanism& (*get)();
-};
-
-const std::vector<Entry>& registry() {
-#define REVREPLAY_ENTRY(name) Entry{#name, &name##_mechanism},
-  static const std::vector<Entry> table{REVREPLAY_REPLAY_MECHANISMS(REVREPLAY_ENTRY)};
+const Registry<Mechanism>& registry() {
+#define REVREPLAY_ENTRY(name) Registry<Mechanism>::Entry{#name, &name##_mechanism},
+  static const Registry<Mechanism> table("replay.mechanism", {REVREPLAY_REPLAY_MECHANISMS(REVREPLAY_ENTRY)});
 #undef REVREPLAY_ENTRY
   return table;
 }
@@ -36,32 +30,15 @@ const std::vector<Entry>& registry() {
 
 #undef REVREPLAY_REPLAY_MECHANISMS
 
-const std::vector<std::string>& names() {
-  static const std::vector<std::string> out = [] {
-    std::vector<std::string> v;
-    for (const Entry& e : registry()) v.push_back(e.name);
-    return v;
-  }();
-  return out;
-}
+const std::vector<std::string>& names() { return registry().names(); }
 
-const Mechanism& mechanism(const Params& p) {
-  const std::vector<Entry>& r = registry();
-  if (p.replay_mechanism < 0 || std::size_t(p.replay_mechanism) >= r.size())
-    throw std::logic_error("replay.mechanism index " + std::to_string(p.replay_mechanism) + " is not registered");
-  return r[std::size_t(p.replay_mechanism)].get();
-}
+const Mechanism& mechanism(const Params& p) { return registry().at(p.replay_mechanism); }
 
 bool replay_on(const Params& p) { return p.replay && mechanism(p).replays(); }
 
 std::string documentation() {
-  std::string doc = "what the place cells receive during the reward period when replay.enabled (model/replay/):";
-  const char* sep = " ";
-  for (const Entry& e : registry()) {
-    doc += sep + e.name + " = " + e.get().summary();
-    sep = "; ";
-  }
-  return doc;
+  return registry().documentation(
+      "what the place cells receive during the reward period when replay.enabled (model/replay/):", " = ");
 }
 
 }  // namespace revreplay::model::replay

@@ -1,6 +1,5 @@
 // The registration table of the tasks (kind.hpp).
-#include <stdexcept>
-
+#include "model/registry.hpp"
 #include "model/task/kind.hpp"
 
 namespace revreplay::model::task {
@@ -17,14 +16,9 @@ REVREPLAY_TASKS(REVREPLAY_DECLARE)
 
 namespace {
 
-struct Entry {
-  std::string name;
-  const Kind& (*get)();
-};
-
-const std::vector<Entry>& registry() {
-#define REVREPLAY_ENTRY(name) Entry{#name, &name##_task},
-  static const std::vector<Entry> table{REVREPLAY_TASKS(REVREPLAY_ENTRY)};
+const Registry<Kind>& registry() {
+#define REVREPLAY_ENTRY(name) Registry<Kind>::Entry{#name, &name##_task},
+  static const Registry<Kind> table("task.kind", {REVREPLAY_TASKS(REVREPLAY_ENTRY)});
 #undef REVREPLAY_ENTRY
   return table;
 }
@@ -33,30 +27,10 @@ const std::vector<Entry>& registry() {
 
 #undef REVREPLAY_TASKS
 
-const std::vector<std::string>& names() {
-  static const std::vector<std::string> out = [] {
-    std::vector<std::string> v;
-    for (const Entry& e : registry()) v.push_back(e.name);
-    return v;
-  }();
-  return out;
-}
+const std::vector<std::string>& names() { return registry().names(); }
 
-const Kind& kind(const Params& p) {
-  const std::vector<Entry>& r = registry();
-  if (p.task_kind < 0 || std::size_t(p.task_kind) >= r.size())
-    throw std::logic_error("task.kind index " + std::to_string(p.task_kind) + " is not registered");
-  return r[std::size_t(p.task_kind)].get();
-}
+const Kind& kind(const Params& p) { return registry().at(p.task_kind); }
 
-std::string documentation() {
-  std::string doc = "the task (model/task/, sim/task.hpp):";
-  const char* sep = " ";
-  for (const Entry& e : registry()) {
-    doc += sep + e.name + ", " + e.get().summary();
-    sep = "; ";
-  }
-  return doc;
-}
+std::string documentation() { return registry().documentation("the task (model/task/, sim/task.hpp):", ", "); }
 
 }  // namespace revreplay::model::task
