@@ -13,16 +13,9 @@ using model::kPlace;
 using model::kSyn;
 
 PublishedStepper::PublishedStepper(const model::Network& net, const double* W0)
-    : net_(net), p_(net.params()), W_(W0, W0 + kSyn), E_(kSyn, 0.0), T_(kSyn, 0.0),
-      mech_(model::replay::mechanism(p_)), replay_on_(model::replay::replay_on(p_)) {
-  I_.fill(0.0);
-  x_.fill(0.0);
+    : net_(net), p_(net.params()), W_(W0, W0 + kSyn), E_(kSyn, 0.0), T_(kSyn, 0.0) {
   psi_.fill(p_.psi_ss);
-  D_.fill(1.0);
-  F_.fill(p_.U);
-  Ip_.fill(0.0);
-  yt_.fill(0.0);
-  y_.fill(0.0);
+  reset_activity();
 }
 
 void PublishedStepper::check_finite(int trial) const {
@@ -52,23 +45,16 @@ void PublishedStepper::reset_psi_elig() {
   scale_ = 1.0;
   touched_.fill(false);
   n_touched_ = 0;
-  path_.clear();
 }
 
-void PublishedStepper::reset_trial() {
-  reset_psi_elig();
-  in_reward_ = false;
-  frozen_ = false;
-  prev_reward_ = 0;
-  if (p_.trial_reset == model::TrialReset::all) {
-    I_.fill(0.0);
-    x_.fill(0.0);
-    D_.fill(1.0);
-    F_.fill(p_.U);
-    Ip_.fill(0.0);
-    yt_.fill(0.0);
-    y_.fill(0.0);
-  }
+void PublishedStepper::reset_activity() {
+  I_.fill(0.0);
+  x_.fill(0.0);
+  D_.fill(1.0);
+  F_.fill(p_.U);
+  Ip_.fill(0.0);
+  yt_.fill(0.0);
+  y_.fill(0.0);
 }
 
 // W_:j = normalise(W'_:j + cs E_:j): negatives clipped, then divided by the column's L2 norm
@@ -122,107 +108,47 @@ void PublishedStepper::decay_and_accumulate(const double* g, const double* xp, d
   }
 }
 
-void PublishedStepper::wall_updates() {
-  const double dt = p_.dt;
-  const int n = int(std::lround(p_.wall_reward_duration / dt));
-  const double c = dt * (p_.eta / (p_.sigma * p_.sigma)) * -1.0;
+void PublishedStepper::frozen_updates(int n, double reward) {
+  const double c = p_.dt * (p_.eta / (p_.sigma * p_.sigma)) * reward;
   for (int k = 0; k < n; ++k)
     for (int a = 0; a < n_touched_; ++a) update_column(touched_list_[a], c * scale_);
-  reset_psi_elig();
 }
 
-// At the reward onset: the mechanism's injections for this period, from the path so far.
-void PublishedStepper::plan_replay() {
-  plan_.clear();
-  if (replay_on_) mech_.plan(p_, path_, draws_, plan_);
-  seg_ = 0;
-  window_k_ = 0;
-  input_seg_ = -1;
-  injecting_ = false;
-}
-
-// The place input the plan injects on this reward iteration (nullptr: none), and the injection
-// events. The window is the published comparison start < t_r < end over the whole plan (for
-// reverse exactly the published 1 < t_r < 1.1); inside it, the k-th iteration injects the segment
-// under its slot's midpoint start + (k + 1/2) dt (the last segment takes any iteration the
-// window's end adds), so that back-to-back segments get their share of iterations however t_r
-// rounds at their edges.
-const double* PublishedStepper::injection(StepEvents& ev) {
-  const int n = plan_.size();
-  const bool window = n > 0 && t_r_ > plan_[0].start && t_r_ < plan_[n - 1].start + plan_[n - 1].length;
-  if (window && !injecting_) ev.injection_start = true;
-  if (!window && injecting_) ev.injection_end = true;
-  injecting_ = window;
-  if (!window) return nullptr;
-  const double mid = plan_[0].start + (double(window_k_++) + 0.5) * p_.dt;
-  while (seg_ + 1 < n && mid >= plan_[seg_ + 1].start) ++seg_;
-  const model::replay::Segment& s = plan_[seg_];
-  if (seg_ + 1 < n && mid >= s.start + s.length) return nullptr;  // between two segments
-  if (s.cell == model::replay::kOnsetPose) return Ip_.data();
-  if (input_seg_ != seg_) {
-    net_.place_input(net_.centre_x(s.cell), net_.centre_y(s.cell), cell_input_.data());
-    input_seg_ = seg_;
+// T = tag sgn(e') (sgn(0) = 0): only touched columns can be non-zero.
+void PublishedStepper::freeze_tag() {
+  std::fill(T_.begin(), T_.end(), 0.0);
+  for (int a = 0; a < n_touched_; ++a) {
+    const int j = touched_list_[a];
+    const double* Ej = E_.data() + std::size_t(j) * kAction;
+    double* Tj = T_.data() + std::size_t(j) * kAction;
+    for (int i = 0; i < kAction; ++i) {
+      const double e = scale_ * Ej[i];
+      Tj[i] = e > 0 ? p_.tag : (e < 0 ? -p_.tag : 0.0);
+    }
   }
-  return cell_input_.data();
 }
 
-StepEvents PublishedStepper::step(double px, double py, double theta, int reward, const double* sample_y) {
-  return step_impl(px, py, theta, reward, sample_y);
-}
+void PublishedStepper::step(const StepDrive& d) { step_impl(d); }
 
-StepEvents PublishedStepper::step_impl(double px, double py, double theta, int reward, const double* sample_y) {
-  StepEvents ev;
+void PublishedStepper::step_impl(const StepDrive& d) {
   const model::Params& p = p_;
   const double dt = p.dt;
-
-  if (reward < 0) {
-    if (prev_reward_ >= 0) {
-      in_reward_ = false;
-      wall_updates();
-      frozen_ = true;
-      ev.wall = true;
-    }
-    prev_reward_ = reward;
-    return ev;
-  }
-  prev_reward_ = reward;
-  if (frozen_) frozen_ = false;  // a trajectory row with R >= 0 after a wall run
 
   // Previous values x', D', F' are needed by steps 3, 4, the recurrent input and the
   // eligibility; keep x' (the only one overwritten before its last use).
   std::array<double, kPlace> xp = x_;
   std::array<double, kAction> ytp = yt_, yp = y_;
 
-  // g = (y' - y~') y~' (1 - y~'), the postsynaptic factor of step 8 (same in both phases).
+  // g = (y' - y~') y~' (1 - y~'), the postsynaptic factor of step 8 (same in both kinds).
   std::array<double, kAction> g;
   for (int i = 0; i < kAction; ++i) g[i] = (yp[i] - ytp[i]) * ytp[i] * (1.0 - ytp[i]);
 
-  const bool reward_phase = reward > 0;
-  if (reward_phase && !in_reward_) {
-    in_reward_ = true;
-    t_r_ = 0.0;
-    plan_replay();
-    ev.reward_on = true;
-    // Tag T = 0.1 sgn(e') (sgn(0) = 0): only touched columns can be non-zero.
-    std::fill(T_.begin(), T_.end(), 0.0);
-    for (int a = 0; a < n_touched_; ++a) {
-      const int j = touched_list_[a];
-      const double* Ej = E_.data() + std::size_t(j) * kAction;
-      double* Tj = T_.data() + std::size_t(j) * kAction;
-      for (int i = 0; i < kAction; ++i) {
-        const double e = scale_ * Ej[i];
-        Tj[i] = e > 0 ? p.tag : (e < 0 ? -p.tag : 0.0);
-      }
-    }
-  }
-
   // ---- 1. I
-  if (!reward_phase) {
+  if (d.pose_driven) {
     for (int j = 0; j < kPlace; ++j) I_[j] = I_[j] + dt / p.tau_I * (-I_[j] + Ip_[j]);
   } else {
-    t_r_ += dt;
-    const double* inj = injection(ev);
-    const double lambda = (replay_on_ || p.recurrent_without_replay) ? 1.0 : 0.0;
+    const double* inj = d.injection;
+    const double lambda = d.lambda;
     std::array<double, kPlace> xdf;
     for (int k = 0; k < kPlace; ++k) xdf[k] = xp[k] * D_[k] * F_[k];
     for (int j = 0; j < kPlace; ++j) {
@@ -248,52 +174,38 @@ StepEvents PublishedStepper::step_impl(double px, double py, double theta, int r
   }
   // ---- 4. D, F (x', D', F')
   for (int k = 0; k < kPlace; ++k) {
-    const double d = D_[k], f = F_[k];
-    D_[k] = d + dt * ((1.0 - d) / p.tau_D - xp[k] * d * f);
+    const double dd = D_[k], f = F_[k];
+    D_[k] = dd + dt * ((1.0 - dd) / p.tau_D - xp[k] * dd * f);
     F_[k] = f + dt * ((p.U - f) / p.tau_F + p.U * (1.0 - f) * xp[k]);
   }
 
   // Active columns of x' (W'x' and the outer product use x').
   net_.collect_active(xp.data(), ws_);
 
-  if (!reward_phase) {
-    // ---- 5. place input at the current pose; the path records its nearest cell
-    net_.place_input(px, py, Ip_.data());
-    path_.visit(net_.nearest_cell(px, py));
+  if (d.pose_driven) {
+    // ---- 5. place input at the current pose
+    net_.place_input(d.px, d.py, Ip_.data());
     // ---- 6. y~ = sig(c1 (W'x' - c2))
     net_.action_mean(W_.data(), xp.data(), ws_, yt_.data());
     // ---- 7. y
-    if (p.exploration_y == model::ExplorationY::sample && sample_y)
-      std::copy(sample_y, sample_y + kAction, y_.begin());
-    else
-      net_.heading_code(theta, y_.data());
+    if (d.y) std::copy(d.y, d.y + kAction, y_.begin());
+    else net_.heading_code(d.theta, y_.data());
   } else {
     // W = normalise(W' + dt eta/sigma^2 R e') on touched columns (W' kept for y~ and y_replay).
-    const double c = dt * (p.eta / (p.sigma * p.sigma)) * double(reward);
+    const double c = dt * (p.eta / (p.sigma * p.sigma)) * d.reward;
     // y~ and y_replay need W'; compute them before updating W.
     net_.action_mean(W_.data(), xp.data(), ws_, yt_.data());
     std::array<double, kAction> yrep;
     net_.action_replay(W_.data(), T_.data(), xp.data(), ws_, yrep.data());
     for (int a = 0; a < n_touched_; ++a) update_column(touched_list_[a], c * scale_);
-    const bool supervised = p.goal_rule == model::GoalRule::target_throughout ||
-                            (replay_on_ && !plan_.empty() && t_r_ > plan_[0].start);
-    if (supervised) {
-      if (p.replay_target == model::ReplayTarget::absolute)
-        for (int i = 0; i < kAction; ++i) y_[i] = yt_[i] + yrep[i];  // y - y~ = y_replay
-      else
-        for (int i = 0; i < kAction; ++i) y_[i] = yrep[i];
-    }  // else: the RL rule with the held y
+    if (d.rule == model::Rule::replay_absolute)
+      for (int i = 0; i < kAction; ++i) y_[i] = yt_[i] + yrep[i];  // y - y~ = y_replay
+    else if (d.rule == model::Rule::replay_difference)
+      for (int i = 0; i < kAction; ++i) y_[i] = yrep[i];
+    // else: the RL rule with the held y
   }
-  // ---- 8. e (x', y', y~'), both phases
+  // ---- 8. e (x', y', y~'), both kinds
   decay_and_accumulate(g.data(), xp.data(), dt);
-
-  if (reward_phase && t_r_ > p.reward_duration) {
-    reset_psi_elig();
-    in_reward_ = false;
-    injecting_ = false;
-    ev.reset = true;
-  }
-  return ev;
 }
 
 }  // namespace revreplay::integrate

@@ -1,30 +1,28 @@
-// The published implementation's 10 ms stepper (docs/model.md §N3), step for step and in
-// the same order. Iteration n reads the pose and reward of row n and computes every new value
-// from the values of iteration n-1:
+// The published implementation's 10 ms stepping scheme (docs/model.md §N3), step for step and
+// in the same order. It knows no rewards, walls or replay: each iteration is given its drive
+// (StepDrive) by the protocol (sim/protocol.hpp, run by sim/published_engine.hpp). Iteration n
+// reads the drive of row n and computes every new value from the values of iteration n-1:
 //
-// exploration (R = 0)
+// pose-driven iteration (exploration)
 //   1 I = I' + dt/tau_I (-I' + Ip')           (lambda = 0; the place input lags one step)
 //   2 x = clip(alpha (I - eps), 0, 100)
 //   3 psi = min(psi' + dt((psi_ss - psi')/tau_psi + (psi_max - 1) sig(beta (x' - x_psi))), psi_max)
 //   4 D = D' + dt((1 - D')/tau_D - x'D'F'),  F = F' + dt((U - F')/tau_F + U(1 - F')x')
-//   5 Ip = I_max exp(-|p_n - c|^2 / 2d^2); the replay path records the cell nearest to p_n
+//   5 Ip = I_max exp(-|p_n - c|^2 / 2d^2)
 //   6 y~ = sig(c1 (W'x' - c2))
-//   7 y = heading code of theta_n
+//   7 y = heading code of theta_n (or the given y: learn.exploration_y = sample)
 //   8 e = e' + dt(-e'/tau_e + (y' - y~') y~' (1 - y~') (x) x')
-// reward period (R = +1; t_r = 0.01, 0.02, ... accumulated by addition)
-//   first iteration: tag T = 0.1 sgn(e'); the replay mechanism's plan from the recorded path
-//   I = I' + dt/tau_I (-I' + psi' sum w x'D'F' + P), P = the plan's injection while
-//     start < t_r < end of the plan (reverse: Ip' while 1 < t_r < 1.1), the k-th iteration of
-//     that window taking the segment under start + (k + 1/2) dt
+// internally driven iteration (the reward period: R, lambda, the injection P and the rule given)
+//   I = I' + dt/tau_I (-I' + lambda psi' sum w x'D'F' + P)
 //   x, psi, D, F as 2-4;  W = normalise(W' + dt eta/sigma^2 R e');  e as 8
-//   y~ = sig(c1(W'x' - c2)),  y = y~ + sig(c1((W' + T)x' - c2))
-//   t_r > 2: psi <- psi_ss, e <- 0, the period ends
-// wall (first row of a run of R = -1 rows)
-//   n_wall = round(wall_duration/dt) updates W = normalise(W + dt eta/sigma^2 (-1) e'), e' frozen;
-//   then e <- 0, psi <- psi_ss; the network is frozen for the rest of the run.
+//   y~ = sig(c1(W'x' - c2)); y: held (Rule::explore), or the replay target with the tag T:
+//   y = y~ + sig(c1((W' + T)x' - c2)) (replay_absolute), sig(c1((W' + T)x' - c2)) (replay_difference)
+// and the protocol's other operations: the tag T = tag sgn(e') (freeze_tag), n weight updates
+// with e frozen (frozen_updates: the published wall procedure), the psi/eligibility reset and the
+// reset of the activity between trials.
 //
 // Other presets' switches are honoured where they have a meaning in this scheme (sigmoid form,
-// heading width, replay target, goal rule, weight normalisation, recurrent gating).
+// heading width, weight normalisation).
 //
 // Cost: the eligibility is stored as scale * E so that its decay is one scalar multiply per step;
 // only columns of active place cells (x > 0) enter W x, the outer product and the tag; the
@@ -36,16 +34,19 @@
 
 #include "common/cpu_dispatch.hpp"
 #include "model/network.hpp"
-#include "model/replay/mechanism.hpp"
 
 namespace revreplay::integrate {
 
-struct StepEvents {
-  bool reward_on = false;        // first iteration of a reward period
-  bool injection_start = false;  // first iteration with the replay input (its first segment)
-  bool injection_end = false;    // first iteration after the replay input (its last segment)
-  bool reset = false;            // end of a reward period (psi, e reset)
-  bool wall = false;             // wall updates applied
+// The drive of one iteration.
+struct StepDrive {
+  // Pose-driven (steps 5 and 7 read the pose) or internally driven (the fields below it).
+  bool pose_driven = true;
+  double px = 0, py = 0, theta = 0;
+  const double* y = nullptr;  // pose-driven: replaces the heading code as y (72); nullptr: heading code
+  double reward = 0;          // R of the weight update
+  double lambda = 0;          // recurrent gate
+  const double* injection = nullptr;  // P (100); nullptr: none
+  model::Rule rule = model::Rule::explore;
 };
 
 class PublishedStepper {
@@ -53,23 +54,26 @@ class PublishedStepper {
   // W0: initial weights, column-major 72 x 100, used as given.
   PublishedStepper(const model::Network& net, const double* W0);
 
-  // One iteration. `sample_y` (72) replaces the heading code as y when exploration_y = sample
-  // (the caller's held decision sample); pass nullptr otherwise.
-  StepEvents step(double px, double py, double theta, int reward, const double* sample_y = nullptr);
+  // One iteration.
+  void step(const StepDrive& d);
+  // An exploration iteration at a pose (`y`: see StepDrive::y).
+  void step_pose(double px, double py, double theta, const double* y = nullptr) {
+    StepDrive d;
+    d.px = px;
+    d.py = py;
+    d.theta = theta;
+    d.y = y;
+    step(d);
+  }
 
-  // Between trials of the closed loop (per trial.reset): psi and e, or everything but W.
-  void reset_trial();
-  // The published end of a reward period / timeout: psi <- psi_ss, e <- 0 (and the replay path
-  // starts afresh: psi was its memory).
+  // T = tag sgn(e') (sgn(0) = 0), the tag of the replay rules.
+  void freeze_tag();
+  // n updates W = normalise(W + dt eta/sigma^2 R e) with e frozen.
+  void frozen_updates(int n, double reward);
+  // psi <- psi_ss, e <- 0.
   void reset_psi_elig();
-  bool in_reward() const { return in_reward_; }
-  // The replay mechanism's random stream (needed by replay.mechanism = shuffled); not owned.
-  void set_replay_draws(model::replay::Draws* draws) { draws_ = draws; }
-  // The cells visited since the last psi/eligibility reset, and the plan of the last reward onset.
-  const model::replay::Path& replay_path() const { return path_; }
-  const model::replay::Plan& replay_plan() const { return plan_; }
-  bool frozen() const { return frozen_; }
-  void unfreeze() { frozen_ = false; }  // closed loop: the wall manoeuvre is over
+  // I, x, D, F, the place input, y~ and y to their initial values (trial.reset = all).
+  void reset_activity();
 
   // Current values (after the last iteration).
   const double* I() const { return I_.data(); }
@@ -87,12 +91,9 @@ class PublishedStepper {
 
  private:
   // (step's body; its own name so that it can be compiled per CPU, common/cpu_dispatch.hpp)
-  REVREPLAY_HOT StepEvents step_impl(double px, double py, double theta, int reward, const double* sample_y);
+  REVREPLAY_HOT void step_impl(const StepDrive& d);
   REVREPLAY_HOT void update_column(int j, double cs);
-  void wall_updates();
   REVREPLAY_HOT void decay_and_accumulate(const double* g, const double* xp, double dt);
-  void plan_replay();
-  const double* injection(StepEvents& ev);
 
   const model::Network& net_;
   const model::Params& p_;
@@ -104,22 +105,6 @@ class PublishedStepper {
   std::array<int, model::kPlace> touched_list_{};
   int n_touched_ = 0;
   double scale_ = 1.0;   // e = scale_ * E_
-  bool in_reward_ = false;
-  double t_r_ = 0;
-  // Replay: the mechanism, its plan for this reward period, the segment being injected, the
-  // iterations of the injection window so far.
-  const model::replay::Mechanism& mech_;
-  const bool replay_on_;
-  model::replay::Draws* draws_ = nullptr;
-  model::replay::Path path_;
-  model::replay::Plan plan_;
-  int seg_ = 0;
-  long window_k_ = 0;
-  int input_seg_ = -1;  // the segment whose place input cell_input_ holds
-  std::array<double, model::kPlace> cell_input_{};
-  bool injecting_ = false;
-  bool frozen_ = false;
-  int prev_reward_ = 0;
 };
 
 }  // namespace revreplay::integrate

@@ -7,11 +7,11 @@
 #include <numbers>
 
 #include "body/arena.hpp"
-#include "integrate/published_stepper.hpp"
 #include "common/errors.hpp"
 #include "sim/decision.hpp"
 #include "sim/network_engine.hpp"
 #include "sim/pose_source.hpp"
+#include "sim/published_engine.hpp"
 #include "sim/rng.hpp"
 #include "sim/task.hpp"
 #include "sim/trace.hpp"
@@ -139,13 +139,14 @@ double outside_target(ExperimentObserver& obs, const ExperimentSpec& spec, int t
 }
 
 // ------------------------------------------------------------------------------------------
-// Reference protocol: the published 10 ms loop. One iteration (docs/model.md §N8.1): the goal
-// test (the reward period follows), the timeout test, the sonar test (the wall manoeuvre
-// follows), the network step, a decision when due, the move.
+// Reference protocol: the published 10 ms loop on the published engine (sim/published_engine.hpp).
+// One iteration (docs/model.md §N8.1): the goal test (the reward period follows), the timeout
+// test, the sonar test (the wall manoeuvre follows), the network step, a decision when due, the
+// move.
 class ReferenceLoop {
  public:
   ReferenceLoop(const model::Params& p, const ExperimentSpec& spec, ExperimentObserver* obs, const std::atomic<bool>* stop)
-      : p_(p), spec_(spec), obs_(obs), stop_(stop), net_(p), W0_(initial_weights(p, net_, spec)), st_(net_, W0_.data()),
+      : p_(p), spec_(spec), obs_(obs), stop_(stop), net_(p), W0_(initial_weights(p, net_, spec)), eng_(net_, W0_.data()),
         replay_draws_(replay_stream(spec)),
         starts_(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), kStreamStarts}),
         drng_(spec.seed, {spec.condition, std::uint64_t(spec.index), kStreamDecisions}), dm_(net_, drng_),
@@ -155,7 +156,7 @@ class ReferenceLoop {
         timeout_iters_(std::lround(task_.timeout() / dt_)),
         sample_mode_(p.exploration_y == model::ExplorationY::sample), poses_(obs && obs->wants_poses()),
         act_dt_(obs ? obs->activity_interval() : 0.0), held_(kAction, 0.0) {
-    st_.set_replay_draws(&replay_draws_);
+    eng_.set_replay_draws(&replay_draws_);
   }
 
   ExperimentResult run() {
@@ -165,13 +166,13 @@ class ReferenceLoop {
         res_.interrupted = true;
         return res_;
       }
-      st_.check_finite(trial);
-      st_.reset_trial();
+      eng_.check_finite(trial);
+      eng_.trial_reset();
       res_.trials.push_back(rec);
-      if (obs_) obs_->trial_done(spec_, rec, st_.W());
+      if (obs_) obs_->trial_done(spec_, rec, W());
     }
     res_.simulated_seconds = robot_clock_;
-    res_.W_final.assign(st_.W(), st_.W() + kSyn);
+    res_.W_final.assign(W(), W() + kSyn);
     return res_;
   }
 
@@ -188,6 +189,15 @@ class ReferenceLoop {
   };
 
   bool stopped() const { return stop_ && stop_->load(std::memory_order_relaxed); }
+  const double* W() const { return eng_.stepper().W(); }
+
+  // The engine's events (the protocol's log) to the observer.
+  void forward_events(int trial) {
+    auto& ev = eng_.events();
+    if (obs_)
+      for (const auto& e : ev) obs_->event(spec_, trial, e.t, e.name);
+    ev.clear();
+  }
 
   // false when interrupted (the trial is then not finished).
   bool run_trial(int trial, TrialRecord& rec) {
@@ -198,7 +208,7 @@ class ReferenceLoop {
     t.n = trial;
     t.target = s0.theta;
     dm_.start_trial(t.target);
-    if (obs_) obs_->trial_start(spec_, trial, st_.W());
+    if (obs_) obs_->trial_start(spec_, trial, W());
     rec.experiment = spec_.index;
     rec.trial = trial;
     while (true) {
@@ -210,19 +220,19 @@ class ReferenceLoop {
       }
       if (t.it >= timeout_iters_) {  // timeout test
         rec.timed_out = true;
-        st_.reset_psi_elig();
-        if (obs_) obs_->event(spec_, trial, robot_clock_, "timeout");
+        eng_.reset(robot_clock_, "timeout");
+        forward_events(trial);
         break;
       }
       if (body_->sonar() < p_.sonar_threshold) {  // sonar test: the wall manoeuvre
         if (++t.wall_streak > kMaxWallStreak) {     // never leaves the wall: give up the trial
           rec.timed_out = true;
-          st_.reset_psi_elig();
-          if (obs_) obs_->event(spec_, trial, robot_clock_, "stuck_at_wall");
+          eng_.reset(robot_clock_, "stuck_at_wall");
+          forward_events(trial);
           break;
         }
         ++rec.wall_hits;
-        if (!wall_manoeuvre(t, q)) return false;
+        if (!wall_manoeuvre(t)) return false;
         continue;
       }
       explore_step(t, q);
@@ -241,10 +251,11 @@ class ReferenceLoop {
     if (!drive) body_->command(0, 0);
     if (obs_) obs_->event(spec_, t.n, robot_clock_, "goal");
     body::Pose r = q;
+    const long injections = eng_.protocol().injections();
+    eng_.begin_reward(robot_clock_);
     do {
-      const integrate::StepEvents ev = st_.step(r.x, r.y, r.theta, +1);
-      if (ev.injection_start) ++rec.replays;
-      step_events(t.n, ev);
+      eng_.reward_iteration(robot_clock_);
+      forward_events(t.n);
       robot_clock_ += rdt_;
       if (drive) {
         body_->command(p_.speed, heading_command(p_, t.target, r.theta));
@@ -253,15 +264,16 @@ class ReferenceLoop {
       }
       if (poses_) obs_->pose(spec_, t.n, robot_clock_, r, 1);
       sample(t.n, r, 1);
-    } while (st_.in_reward() && !stopped());
+    } while (eng_.phase() == Phase::goal && !stopped());
+    rec.replays += int(eng_.protocol().injections() - injections);
     return !stopped();
   }
 
   // The 50 frozen R = -1 updates, then e and psi reset; the robot backs up and turns with the
   // network frozen; afterwards the target is the new heading (docs/model.md §N8.4).
-  bool wall_manoeuvre(Trial& t, const body::Pose& q) {
-    if (obs_) obs_->event(spec_, t.n, robot_clock_, "wall");
-    st_.step(q.x, q.y, q.theta, -1);
+  bool wall_manoeuvre(Trial& t) {
+    eng_.wall(robot_clock_);
+    forward_events(t.n);
     double s = 0;
     while (s < man_.turn_until - 1e-12) {
       double v, w, next;
@@ -277,22 +289,23 @@ class ReferenceLoop {
       sample(t.n, body_->pose(), -1);
     }
     if (stopped()) return false;
-    st_.unfreeze();
+    eng_.end_hold(robot_clock_);
+    forward_events(t.n);
     t.target = body_->pose().theta;
     return true;
   }
 
   // The network step on the current pose, a decision when due (on the y~ just computed), the move.
   void explore_step(Trial& t, const body::Pose& q) {
-    st_.step(q.x, q.y, q.theta, 0, sample_mode_ ? held_.data() : nullptr);
+    eng_.explore(q.x, q.y, q.theta, held_.data());
     ++t.it;
     t.wall_streak = 0;
     if (t.it % per_decision_ == 0) {
-      const Decision d = dm_.decide(st_.ytilde(), q.theta, double(t.it) * decision_dt_);
+      const Decision d = dm_.decide(eng_.stepper().ytilde(), q.theta, double(t.it) * decision_dt_);
       t.ds.add(d);
       t.target = d.target;
       if (obs_ && obs_->wants_decisions())
-        t.target = outside_target(*obs_, spec_, t.n, {robot_clock_, double(t.it) * dt_, q, st_.x(), d.target, d.magnitude, d.random_walk},
+        t.target = outside_target(*obs_, spec_, t.n, {robot_clock_, double(t.it) * dt_, q, eng_.stepper().x(), d.target, d.magnitude, d.random_walk},
                                   t.target);
       if (sample_mode_) std::copy(dm_.y(), dm_.y() + kAction, held_.begin());
     }
@@ -319,18 +332,10 @@ class ReferenceLoop {
     a.t = now;
     a.pose = q;
     a.reward = reward;
-    a.rates = st_.x();
-    net_.population_vector(st_.ytilde(), a.action_angle, a.action_magnitude);
+    a.rates = eng_.stepper().x();
+    net_.population_vector(eng_.stepper().ytilde(), a.action_angle, a.action_magnitude);
     obs_->activity(spec_, trial, a);
     act_k_ = std::max(act_k_ + 1, long(std::floor(now / act_dt_ + 1e-9)) + 1);
-  }
-
-  void step_events(int trial, const integrate::StepEvents& ev) {
-    if (!obs_) return;
-    if (ev.reward_on) obs_->event(spec_, trial, robot_clock_, "reward_on");
-    if (ev.injection_start) obs_->event(spec_, trial, robot_clock_, "replay_injection_start");
-    if (ev.injection_end) obs_->event(spec_, trial, robot_clock_, "replay_injection_end");
-    if (ev.reset) obs_->event(spec_, trial, robot_clock_, "reset");
   }
 
   const model::Params& p_;
@@ -339,7 +344,7 @@ class ReferenceLoop {
   const std::atomic<bool>* stop_;
   const model::Network net_;
   const std::vector<double> W0_;
-  integrate::PublishedStepper st_;
+  PublishedEngine eng_;
   ReplayDraws replay_draws_;
   Rng starts_, drng_;
   DecisionMaker dm_;
@@ -670,8 +675,8 @@ class ContinuousLoop {
     const double t_on = t_;
     k.t = t_on + p_.reward_duration + 1.0;
     path_.push(k);
+    const long injections = eng_.protocol().injections();
     eng_.begin_reward();
-    if (!eng_.replay_plan().empty()) ++rec.replays;
     const double t_end = t_on + p_.reward_duration;
     while (eng_.phase() == Phase::goal) {
       const double s = act_dt_ > 0 ? std::min(act_time(), t_end) : t_end;
@@ -679,6 +684,7 @@ class ContinuousLoop {
       if (stopped()) return;
       if (act_due()) emit_activity(trial, eng_.phase() == Phase::goal ? 1 : 0);
     }
+    rec.replays += int(eng_.protocol().injections() - injections);
     record_poses(trial, t_on, eng_.t(), 1);
     t_ = eng_.t();
     forward_events(trial);
@@ -686,8 +692,8 @@ class ContinuousLoop {
 
   void wall(int trial, TrialRecord& rec) {
     ++rec.wall_hits;
-    if (obs_) obs_->event(spec_, trial, t_, "wall");
     eng_.begin_wall();
+    forward_events(trial);
     const double t0 = t_, t1 = t_ + man_.turn_until;
     look_ahead(t1, &man_, t0);
     advance_recording(trial, t1, -1);

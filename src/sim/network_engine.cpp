@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "common/errors.hpp"
@@ -72,7 +73,7 @@ class NetworkEngine::ActiveSystem final : public integrate::System {
 
 NetworkEngine::NetworkEngine(const model::Network& net, const double* W0, const PoseSource& poses)
     : net_(net), p_(net.params()), poses_(poses), cvode_(p_.integrator == model::Integrator::cvode),
-      y_(net.size()), tag_(kSyn, 0.0), mech_(model::replay::mechanism(p_)), replay_on_(model::replay::replay_on(p_)) {
+      y_(net.size()), proto_(p_), tag_(kSyn, 0.0) {
   use_caps_ = cvode_;
   use_clips_ = cvode_ && p_.weight_norm == model::WeightNorm::l2_clip;
   clipped_.assign(kSyn, 0);
@@ -118,7 +119,7 @@ NetworkEngine::~NetworkEngine() = default;
 model::Drive NetworkEngine::drive_at(double t) {
   model::Drive d = drive_;
   if (use_caps_) d.psi_capped = capped_.data();
-  if (phase_ == Phase::explore || phase_ == Phase::wall_running) {
+  if (pose_input()) {
     const body::Pose pose = poses_.pose_at(t);
     net_.place_input(pose.x, pose.y, place_buf_.data());
     d.place_input = place_buf_.data();
@@ -285,7 +286,7 @@ void NetworkEngine::update_caps() {
 void NetworkEngine::advance_lazy(int j) {
   const double dt = t_ - lazy_t_[std::size_t(j)];
   lazy_t_[std::size_t(j)] = t_;
-  if (!(dt > 0.0) || phase_ == Phase::hold) return;  // held: the network is frozen
+  if (!(dt > 0.0) || proto_.phase() == Phase::hold) return;  // held: the network is frozen
   const model::Layout& L = net_.layout();
   double* e = y_.data() + L.e + std::size_t(j) * kAction;
   bool any = false;
@@ -314,7 +315,7 @@ void NetworkEngine::sync() {
 void NetworkEngine::advance_place_lazy(int j) {
   const double dt = t_ - place_t_[std::size_t(j)];
   place_t_[std::size_t(j)] = t_;
-  if (!(dt > 0.0) || phase_ == Phase::hold) return;
+  if (!(dt > 0.0) || proto_.phase() == Phase::hold) return;
   const model::Layout& L = net_.layout();
   // x = 0: dD/dt = (1 - D)/tau_D, dF/dt = (U - F)/tau_F, dpsi/dt = (psi_silent - psi)/tau_psi.
   double& D = y_[std::size_t(L.D + j)];
@@ -531,9 +532,8 @@ void NetworkEngine::start(double t0) {
   last_size_t_ = t0;
   lazy_t_.fill(t0);
   place_t_.fill(t0);
-  phase_ = Phase::explore;
-  explore_drive();
-  drive_.rule = model::Rule::explore;
+  proto_.trial_reset();
+  apply_drive();
   const body::Pose p = poses_.pose_at(t0);
   net_.place_input(p.x, p.y, last_place_.data());
   restart_path();
@@ -543,20 +543,27 @@ void NetworkEngine::start(double t0) {
 void NetworkEngine::record_path() {
   for (; double(path_k_) * kPathDt <= t_; ++path_k_) {
     const body::Pose q = poses_.pose_at(double(path_k_) * kPathDt);
-    path_.visit(net_.nearest_cell(q.x, q.y));
+    proto_.visit(net_.nearest_cell(q.x, q.y));
   }
 }
 
 void NetworkEngine::restart_path() {
-  path_.clear();
+  proto_.clear_path();
   path_k_ = long(std::ceil(t_ / kPathDt));
 }
 
-void NetworkEngine::explore_drive() {
+// The right-hand side's drive from the protocol's: the tag, the held y and the segment's place
+// input are the engine's (the pose's place input and heading code are filled in by drive_at).
+void NetworkEngine::apply_drive() {
+  const PhaseDrive& d = proto_.drive();
   drive_ = model::Drive{};
-  drive_.place_input = zeros_.data();
+  drive_.place_input = d.input == Input::segment ? segment_input() : zeros_.data();
   drive_.y = held_y_.data();
   drive_.tag = tag_.data();
+  drive_.lambda = d.lambda;
+  drive_.reward = d.reward;
+  drive_.rule = d.rule;
+  drive_.frozen = d.frozen;
 }
 
 void NetworkEngine::project(double* y) const {
@@ -570,33 +577,20 @@ void NetworkEngine::project_weights_unit() {
   if (p_.weight_norm == model::WeightNorm::l2_clip) net_.normalise_weights(y_.data() + net_.layout().W, false);
 }
 
-double NetworkEngine::next_internal_time() const {
-  switch (phase_) {
-    case Phase::goal: {
-      double t = t_end_;
-      if (!injecting_ && t_inj_on_ > t_ - 1e-12) t = std::min(t, t_inj_on_);
-      if (injecting_) t = std::min(t, t_inj_off_);
-      return t;
-    }
-    case Phase::wall_running:
-      return t_end_;
-    default:
-      return kInf;
-  }
-}
+double NetworkEngine::next_internal_time() const { return proto_.next_switch(t_); }
 
 NetworkEngine::Stop NetworkEngine::advance(double target, double horizon) {
   while (!reached(t_, target)) {
     const double t_int = next_internal_time();
     const double goal = std::min(target, t_int);
-    if (phase_ == Phase::hold) {
+    if (proto_.phase() == Phase::hold) {
       t_ = goal;  // frozen: time passes, nothing changes
     } else {
       const double stop = std::min(horizon, t_int);
       const integrate::Advance r = integ_->advance(goal, std::max(stop, goal));
       t_ = integ_->t();
       scatter(integ_->y());
-      if (phase_ == Phase::explore || phase_ == Phase::wall_running) record_path();
+      if (pose_input()) record_path();
       if (r == integrate::Advance::root) {
         process_roots();
         continue;
@@ -611,16 +605,6 @@ NetworkEngine::Stop NetworkEngine::advance(double target, double horizon) {
   return Stop::reached;
 }
 
-void NetworkEngine::set_goal_rule_before_injection() {
-  if (p_.goal_rule == model::GoalRule::target_throughout) {
-    drive_.rule = p_.replay_target == model::ReplayTarget::absolute ? model::Rule::replay_absolute
-                                                                     : model::Rule::replay_difference;
-  } else {
-    drive_.rule = model::Rule::explore;  // RL rule with the held y
-    drive_.y = held_y_.data();
-  }
-}
-
 void NetworkEngine::begin_reward() {
   check_finite("reward onset");  // (synced)
   const model::Layout& L = net_.layout();
@@ -630,111 +614,39 @@ void NetworkEngine::begin_reward() {
   record_path();
   const body::Pose pose = poses_.pose_at(t_);
   net_.place_input(pose.x, pose.y, injection_.data());
-  path_.visit(net_.nearest_cell(pose.x, pose.y));
+  proto_.visit(net_.nearest_cell(pose.x, pose.y));
   last_place_ = injection_;
   // The RL rule's held y: the last exploration action values (heading code or decision sample).
   if (p_.exploration_y == model::ExplorationY::heading) net_.heading_code(pose.theta, held_y_.data());
   project_weights_unit();
-  phase_ = Phase::goal;
-  t_on_ = t_;
-  injecting_ = false;
-  plan_.clear();
-  if (replay_on_) mech_.plan(p_, path_, draws_, plan_);
-  seg_ = 0;
-  schedule_segment();
-  t_end_ = t_ + p_.reward_duration;
-  drive_.place_input = zeros_.data();
-  drive_.lambda = (replay_on_ || p_.recurrent_without_replay) ? 1.0 : 0.0;
-  drive_.reward = 1.0;
-  drive_.frozen = false;
-  drive_.tag = tag_.data();
-  set_goal_rule_before_injection();
-  log("reward_on");
+  proto_.begin_reward(t_);
+  apply_drive();
   restart();
 }
 
+// A switch of the protocol's exact clock: a segment edge, the end of the reward period (then
+// psi and e reset) or of the running wall. The closed-form columns are brought up to the end of
+// a phase under the phase's own drive (drive_ still holds it).
 void NetworkEngine::process_internal() {
-  if (phase_ == Phase::wall_running) {
-    sync();  // the closed-form columns under R = -1, up to the end
-    phase_ = Phase::explore;
-    drive_.reward = 0.0;
-    log("wall_end");
-    restart();
-    return;
-  }
-  // Goal phase.
-  if (!injecting_ && reached(t_, t_inj_on_) && t_ < t_end_ - 1e-12) {
-    begin_segment();
-    restart();
-    return;
-  }
-  if (injecting_ && reached(t_, t_inj_off_)) {
-    end_segment();
-    if (injecting_ || !reached(t_, t_end_)) {
-      restart();
-      return;
-    }
-  }
-  if (reached(t_, t_end_)) {
-    sync();  // the closed-form columns under R = +1, up to the end
-    phase_ = Phase::explore;
-    explore_drive();
-    t_inj_on_ = t_inj_off_ = t_end_ = kInf;
-    injecting_ = false;
-    reset_psi_elig("reset");
-  }
-}
-
-void NetworkEngine::schedule_segment() {
-  if (seg_ >= plan_.size()) {
-    t_inj_on_ = t_inj_off_ = kInf;
-    return;
-  }
-  const model::replay::Segment& s = plan_[seg_];
-  t_inj_on_ = t_on_ + s.start;
-  t_inj_off_ = t_inj_on_ + s.length;
+  const Protocol::Switch s = proto_.switch_at(t_);
+  if (s != Protocol::Switch::segment) sync();
+  apply_drive();
+  if (s == Protocol::Switch::period_end) reset_psi_elig("reset");
+  else restart();
 }
 
 const double* NetworkEngine::segment_input() {
-  const int cell = plan_[seg_].cell;
+  const int cell = proto_.plan()[proto_.segment()].cell;
   if (cell == model::replay::kOnsetPose) return injection_.data();
   net_.place_input(net_.centre_x(cell), net_.centre_y(cell), cell_input_.data());
   return cell_input_.data();
 }
 
-// At t_inj_on_: segment seg_ begins. The first one logs the injection start and, with
-// rl_then_supervised, switches to the supervised rule.
-void NetworkEngine::begin_segment() {
-  injecting_ = true;
-  drive_.place_input = segment_input();
-  if (seg_ > 0) return;
-  if (p_.goal_rule == model::GoalRule::rl_then_supervised)
-    drive_.rule = p_.replay_target == model::ReplayTarget::absolute ? model::Rule::replay_absolute
-                                                                     : model::Rule::replay_difference;
-  log("replay_injection_start");
-}
-
-// At t_inj_off_: the next segment at once if it starts here (back to back, to round-off);
-// otherwise no input until it starts. The end of the last one is logged.
-void NetworkEngine::end_segment() {
-  ++seg_;
-  schedule_segment();
-  if (reached(t_, t_inj_on_) && t_ < t_end_ - 1e-12) {
-    drive_.place_input = segment_input();
-    return;
-  }
-  injecting_ = false;
-  drive_.place_input = zeros_.data();
-  if (seg_ == plan_.size()) log("replay_injection_end");
-}
-
 void NetworkEngine::begin_wall() {
   check_finite("wall");  // (synced)
-  log("wall");
-  if (p_.wall_network == model::WallNetwork::running) {
-    phase_ = Phase::wall_running;
-    drive_.reward = -1.0;
-    t_end_ = t_ + p_.wall_reward_duration;
+  proto_.begin_wall(t_);
+  if (proto_.phase() == Phase::wall_running) {
+    apply_drive();
     project_weights_unit();
     restart();
     return;
@@ -746,9 +658,7 @@ void NetworkEngine::begin_wall() {
     if (cvode_) wall_flow_closed_form();
     else wall_flow_euler();
   }
-  drive_.reward = 0.0;
-  drive_.frozen = true;
-  phase_ = Phase::hold;
+  apply_drive();  // frozen
   reset_psi_elig("wall_reset");
 }
 
@@ -772,28 +682,31 @@ void NetworkEngine::wall_flow_euler() {
   const double t_wall = t_;
   const model::Drive saved = drive_;
   drive_.frozen = true;
-  drive_.reward = -1.0;
-  const Phase saved_phase = phase_;
-  phase_ = Phase::hold;  // no pose input
+  drive_.reward = -1.0;  // (the protocol is in hold: no pose input)
   net_.clamp_bounds(y_.data());
   integ_ = full_.get();
   full_->reset(0.0, y_.data());
   full_->advance(p_.wall_reward_duration, p_.wall_reward_duration);
   std::copy(full_->y(), full_->y() + y_.size(), y_.begin());
   drive_ = saved;
-  phase_ = saved_phase;
   t_ = t_wall;
 }
 
 void NetworkEngine::end_hold() {
-  if (phase_ != Phase::hold) return;
+  if (proto_.phase() != Phase::hold) return;
   lazy_t_.fill(t_);  // nothing moved while held
   place_t_.fill(t_);
   restart_path();  // the manoeuvre's poses were not the network's input
-  phase_ = Phase::explore;
-  explore_drive();
-  log("wall_end");
+  proto_.end_hold(t_);
+  apply_drive();
   restart();
+}
+
+void NetworkEngine::apply_signal(int reward) {
+  const SignalActions a = proto_.on_signal(reward);
+  if (a.end_hold) end_hold();
+  if (a.begin_wall) begin_wall();
+  if (a.begin_reward) begin_reward();
 }
 
 void NetworkEngine::reset_psi_elig(const char* why) {
@@ -804,8 +717,8 @@ void NetworkEngine::reset_psi_elig(const char* why) {
   lazy_t_.fill(t_);
   place_t_.fill(t_);
   restart_path();
-  if (why) log(why);
-  if (phase_ != Phase::hold) restart();
+  proto_.reset(t_, why);
+  if (proto_.phase() != Phase::hold) restart();
 }
 
 void NetworkEngine::trial_reset() {
@@ -816,20 +729,18 @@ void NetworkEngine::trial_reset() {
     net_.initial_state(y_.data(), W.data());
     held_y_.fill(0.0);
   }
-  phase_ = Phase::explore;
-  explore_drive();
-  t_inj_on_ = t_inj_off_ = t_end_ = kInf;
-  injecting_ = false;
+  proto_.trial_reset();
+  apply_drive();
   reset_psi_elig(nullptr);
 }
 
 void NetworkEngine::set_held_y(const double* y) {
   std::copy(y, y + kAction, held_y_.begin());
-  if (p_.exploration_y == model::ExplorationY::sample && phase_ == Phase::explore) restart();
+  if (p_.exploration_y == model::ExplorationY::sample && proto_.phase() == Phase::explore) restart();
 }
 
 void NetworkEngine::pose_jumped() {
-  if (phase_ != Phase::hold) restart();
+  if (proto_.phase() != Phase::hold) restart();
 }
 
 // ------------------------------------------------------------------------------------------
@@ -859,12 +770,12 @@ const Observation& NetworkEngine::observe() {
   const double* s = y_.data();
   ytilde_now();
   const double* x = x_obs_.data();
-  if (phase_ == Phase::explore || phase_ == Phase::wall_running) {
+  if (pose_input()) {
     const body::Pose pose = poses_.pose_at(t_);
     net_.place_input(pose.x, pose.y, last_place_.data());
     if (p_.exploration_y == model::ExplorationY::heading) net_.heading_code(pose.theta, y_obs_.data());
     else y_obs_ = held_y_;
-  } else if (phase_ == Phase::goal) {
+  } else if (proto_.phase() == Phase::goal) {
     if (drive_.rule == model::Rule::explore) {
       y_obs_ = held_y_;
     } else {

@@ -1,24 +1,24 @@
-// The network in continuous time, driven by a pose source and the at-goal / wall protocol, and
-// advanced by CVODE or plain Euler. This is the hybrid layer's view of the network: it owns the
-// piecewise-constant drive (phase, tag, injection input, held action values), switches it at
-// exact times, re-initialises the integrator after every switch, and logs every event.
+// The network in continuous time, driven by a pose source and the task protocol
+// (sim/protocol.hpp: the phases, their drives and switch times), and advanced by CVODE or plain
+// Euler. This is the hybrid layer's view of the network: it turns the protocol's phase drive into
+// the right-hand side's piecewise-constant drive (the tag, the injected place input, the held
+// action values), integrates exactly up to each of the protocol's switches, re-initialises the
+// integrator after every switch, and does the numerical part of each transition (the tag at the
+// onset, the published wall flow, the psi/eligibility resets).
 //
-// Phases
+// The phases as the continuous model sees them (the protocol's phase table, in this model's terms):
 //   explore       R = 0, lambda = 0, P(t) = place input of the pose, y per learn.exploration_y
-//   goal          R = +1 for reward.goal_duration from the onset t_on; lambda = 1 (replay on, or
-//                 replay.recurrent_without_replay); P = the replay mechanism's plan
-//                 (model/replay/mechanism.hpp): on each segment [t_on + start, + length) the
-//                 place input of the onset pose (reverse) or of a visited cell's field centre,
-//                 else 0; every segment edge is a switch; tag T = tag sgn(e(t_on)); the rule per
-//                 learn.goal_rule / learn.replay_target; at the end psi <- psi_ss, e <- 0
-//                 ("reset") and back to explore
+//   goal          R = +1 for reward.goal_duration from the onset t_on; lambda per the table;
+//                 P = the replay plan's segment (the place input of the onset pose, reverse, or of
+//                 a visited cell's field centre) while one is on, else 0; every segment edge is a
+//                 switch; tag T = tag sgn(e(t_on)); at the end psi <- psi_ss, e <- 0 ("reset")
 //   wall_running  (wall.network = running) every variable runs with R = -1 for wall_duration
 //   hold          (wall.network = frozen) the network is frozen; entered after the published
 //                 wall procedure: W flows for wall_duration with e frozen (virtual time, the loop
 //                 is frozen), then e <- 0 and psi <- psi_ss
 // The replay path: in explore and wall_running (the phases whose place input is the pose) the
 // engine records the cell nearest to the pose every kPathDt of the clock (the same grid for
-// CVODE and Euler) and at the reward onset; every psi/eligibility reset starts it afresh.
+// CVODE and Euler) and at the reward onset, into the protocol's path.
 // Bounds: l2_clip weights live on {w >= 0, |w_:j| = 1}: W is projected onto that set when a
 // weight-moving phase begins (the published first update normalises), and the flow keeps it
 // there to integration accuracy. psi <= psi_max and D, F in [0, 1] hold for the flow itself;
@@ -37,7 +37,6 @@
 
 #include "common/cpu_dispatch.hpp"
 #include <array>
-#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -46,15 +45,9 @@
 #include "model/network.hpp"
 #include "model/replay/mechanism.hpp"
 #include "sim/pose_source.hpp"
+#include "sim/protocol.hpp"
 
 namespace revreplay::sim {
-
-enum class Phase { explore, goal, wall_running, hold };
-
-struct EngineEvent {
-  double t;
-  std::string name;
-};
 
 struct Observation {
   double t = 0;
@@ -77,7 +70,8 @@ class NetworkEngine {
 
   void start(double t0);
   double t() const { return t_; }
-  Phase phase() const { return phase_; }
+  Phase phase() const { return proto_.phase(); }
+  const Protocol& protocol() const { return proto_; }
   // Next time the engine itself switches the drive (injection, end of reward or wall), or inf.
   double next_internal_time() const;
 
@@ -91,15 +85,17 @@ class NetworkEngine {
   void begin_reward();
   void begin_wall();
   void end_hold();
+  // The transitions a reward signal asks for (Protocol::on_signal; a trajectory's reward column).
+  void apply_signal(int reward);
   void reset_psi_elig(const char* why);
   void trial_reset();
   void set_held_y(const double* y);  // learn.exploration_y = sample: the decision's action values
   void pose_jumped();                 // the pose source jumped (a new start): restart the integrator
   // The replay mechanism's random stream (needed by replay.mechanism = shuffled); not owned.
-  void set_replay_draws(model::replay::Draws* draws) { draws_ = draws; }
+  void set_replay_draws(model::replay::Draws* draws) { proto_.set_replay_draws(draws); }
   // The cells visited since the last psi/eligibility reset, and the plan of the last reward onset.
-  const model::replay::Path& replay_path() const { return path_; }
-  const model::replay::Plan& replay_plan() const { return plan_; }
+  const model::replay::Path& replay_path() const { return proto_.path(); }
+  const model::replay::Plan& replay_plan() const { return proto_.plan(); }
   static constexpr double kPathDt = 0.01;  // s between the path's pose samples
 
   // Observables at t(), computed from the state (e and W: call sync() first or use weights()).
@@ -111,7 +107,7 @@ class NetworkEngine {
   const double* eligibility();  // synced
   // Noise-free action means at t() (for decisions).
   const double* ytilde_now();
-  std::vector<EngineEvent>& events() { return events_; }
+  std::vector<EngineEvent>& events() { return proto_.events(); }
   integrate::Stats stats() const;
   std::string integrator_name() const { return integ_->name(); }
   // Throws NumericalError naming the first non-finite component (full state, synced).
@@ -151,21 +147,17 @@ class NetworkEngine {
   void pack(double* out) const; // y_ -> active-set state
 
   // ---- protocol
-  void explore_drive();  // the drive of exploration: R = 0, lambda = 0, the held y
+  void apply_drive();  // drive_ from the protocol's phase drive
+  bool pose_input() const { return proto_.drive().input == Input::pose; }
   void project_weights_unit();
   void project(double* y) const;
   static void project_tramp(void* ctx, double* y) { static_cast<NetworkEngine*>(ctx)->project(y); }
   void process_internal();
-  void set_goal_rule_before_injection();
   void record_path();             // the pose samples up to t_
   void restart_path();            // an empty path, sampled from t_ on
-  void schedule_segment();        // t_inj_on_, t_inj_off_ of segment seg_ (inf after the last)
-  const double* segment_input();  // the place input segment seg_ injects
-  void begin_segment();           // at t_inj_on_
-  void end_segment();             // at t_inj_off_: the next segment at once if it starts here
+  const double* segment_input();  // the place input of the protocol's current segment
   void wall_flow_closed_form();
   void wall_flow_euler();
-  void log(const char* name) { events_.push_back({t_, name}); }
   void update_caps();       // which cells sit at psi_max with a positive drive; which weights sit at 0
   double weight_push(int n) const;  // k e_n: the unprojected push on weight n (full layout)
 
@@ -193,7 +185,7 @@ class NetworkEngine {
   integrate::Integrator* integ_ = nullptr;
   std::vector<double> y_;  // the full state (closed-form columns as of lazy_t_)
   double t_ = 0;
-  Phase phase_ = Phase::explore;
+  Protocol proto_;
 
   // Active set (CVODE).
   int n_slots_ = 0;
@@ -213,27 +205,14 @@ class NetworkEngine {
   integrate::Stats astats_;  // the active-set counters
   double last_size_t_ = 0;
 
-  // Drive of the current segment.
+  // Drive of the current segment (from the protocol's PhaseDrive, apply_drive()).
   model::Drive drive_;
   std::vector<double> tag_;                      // (72 x 100)
   std::array<double, model::kPlace> injection_{};  // place input of the onset pose
   std::array<double, model::kPlace> cell_input_{};  // place input of a segment's field centre
   std::array<double, model::kPlace> zeros_{};
   std::array<double, model::kAction> held_y_{};
-  bool injecting_ = false;
-  double t_on_ = 0;
-  // Replay: the mechanism, the path, the plan of this reward period and its segment seg_, whose
-  // window is [t_inj_on_, t_inj_off_).
-  const model::replay::Mechanism& mech_;
-  const bool replay_on_;
-  model::replay::Draws* draws_ = nullptr;
-  model::replay::Path path_;
-  long path_k_ = 0;  // next pose sample: path_k_ * kPathDt
-  model::replay::Plan plan_;
-  int seg_ = 0;
-  double t_inj_on_ = std::numeric_limits<double>::infinity();
-  double t_inj_off_ = std::numeric_limits<double>::infinity();
-  double t_end_ = std::numeric_limits<double>::infinity();
+  long path_k_ = 0;  // next pose sample of the replay path: path_k_ * kPathDt
   std::array<double, model::kPlace> last_place_{};  // last exploration place input (records)
 
   // Scratch (no allocation in rhs).
@@ -246,7 +225,6 @@ class NetworkEngine {
   std::array<double, model::kAction> v_buf_{};
   std::array<double, 3 * model::kPlace> members_{};
   Observation obs_;
-  std::vector<EngineEvent> events_;
 };
 
 }  // namespace revreplay::sim

@@ -5,10 +5,10 @@
 #include <cmath>
 #include <limits>
 
-#include "integrate/published_stepper.hpp"
 #include "sim/decision.hpp"
 #include "sim/network_engine.hpp"
 #include "sim/pose_source.hpp"
+#include "sim/published_engine.hpp"
 #include "sim/rng.hpp"
 
 namespace revreplay::sim {
@@ -50,9 +50,10 @@ struct Snapshots {
 TraceResult run_published(const model::Network& net, const std::vector<TrajectoryRow>& rows, const double* W0,
                           const TraceSpec& spec, TraceSink& sink) {
   const model::Params& p = net.params();
-  integrate::PublishedStepper st(net, W0);
+  PublishedEngine eng(net, W0);
+  const integrate::PublishedStepper& st = eng.stepper();
   ReplayDraws replay_draws(Rng(spec.seed, {kStreamReplay}));
-  st.set_replay_draws(&replay_draws);
+  eng.set_replay_draws(&replay_draws);
   Rng rng(spec.seed, {kStreamDecisions});
   DecisionMaker dm(net, rng);
   const bool sample_mode = p.exploration_y == model::ExplorationY::sample;
@@ -76,38 +77,32 @@ TraceResult run_published(const model::Network& net, const std::vector<Trajector
       return res;
     }
     const TrajectoryRow& r = rows[n];
-    const bool reward_row = r.reward != 0 || st.in_reward();
+    const bool reward_row = r.reward != 0 || eng.phase() == Phase::goal;
     if (reward_row != clock_reward) {
       const double c = now();
       (clock_reward ? res.reward_wall : res.explore_wall) += c - clock;
       clock = c;
       clock_reward = reward_row;
     }
-    const bool was_frozen = st.frozen();
-    const integrate::StepEvents ev = st.step(r.x, r.y, r.theta, r.reward, sample_mode ? held.data() : nullptr);
-    if (was_frozen && r.reward >= 0) sink.event(r.t, "wall_end");
-    if (ev.wall) {
-      sink.event(r.t, "wall");
-      sink.event(r.t, "wall_reset");
-    }
-    if (ev.reward_on) sink.event(r.t, "reward_on");
-    if (ev.injection_start) sink.event(r.t, "replay_injection_start");
-    if (ev.injection_end) sink.event(r.t, "replay_injection_end");
-    if (ev.reset) sink.event(r.t, "reset");
+    const long periods = eng.protocol().periods();
+    eng.row(r.t, r.x, r.y, r.theta, r.reward, held.data());
+    const bool reset = eng.protocol().periods() != periods;  // a reward period ended
+    for (const EngineEvent& ev : eng.events()) sink.event(ev.t, ev.name);
+    eng.events().clear();
     if (n > 0) {
       const double h = r.t - rows[n - 1].t;
       (prev_reward != 0 ? res.reward_seconds : res.explore_seconds) += h;
     }
     prev_reward = r.reward;
     // Decision after the network step, on the y~ just computed (docs/model.md §N8.1).
-    if (r.reward == 0 && !st.in_reward()) {
+    if (r.reward == 0 && eng.phase() == Phase::explore) {
       ++explore_iters;
       if (sample_mode && explore_iters % per_decision == 0) {
         dm.decide(st.ytilde(), r.theta, explore_iters * p.dt);
         std::copy(dm.y(), dm.y() + kAction, held.begin());
       }
     }
-    if (ev.reset) {
+    if (reset) {
       explore_iters = 0;
       dm.start_trial(r.theta);
     }
@@ -163,17 +158,7 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
   dm.start_trial(rows.front().theta);
 
   eng.start(t0);
-  auto apply_column = [&](int reward) {
-    if (reward > 0 && eng.phase() != Phase::goal) {
-      if (eng.phase() == Phase::hold) eng.end_hold();
-      eng.begin_reward();
-    } else if (reward < 0 && eng.phase() != Phase::hold && eng.phase() != Phase::wall_running) {
-      eng.begin_wall();
-    } else if (reward >= 0 && eng.phase() == Phase::hold) {
-      eng.end_hold();
-      if (reward > 0) eng.begin_reward();
-    }
-  };
+  auto apply_column = [&](int reward) { eng.apply_signal(reward); };
   apply_column(column);
 
   TraceResult res;

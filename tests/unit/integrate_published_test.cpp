@@ -48,7 +48,7 @@ TEST(PublishedStepper, FirstIterationsByHand) {
   std::vector<double> W(kSyn, 1.0 / std::sqrt(72.0));
   integrate::PublishedStepper st(net, W.data());
   const double px = net.centre_x(45), py = net.centre_y(45), th = 0.3;
-  st.step(px, py, th, 0);
+  st.step_pose(px, py, th);
   // Iteration 0: I uses I_place' = 0; x = 0; psi moves by dt (psi_ss - psi)/tau + dt 3 sig(-10).
   EXPECT_EQ(st.I()[45], 0.0);
   EXPECT_EQ(st.x()[45], 0.0);
@@ -59,7 +59,7 @@ TEST(PublishedStepper, FirstIterationsByHand) {
   EXPECT_NEAR(st.ytilde()[0], logistic(-2.0), 1e-15);  // x' = 0: y~ = sig(c1 (0 - 20))
   EXPECT_NEAR(st.y()[0], std::exp(-(0.3 * 0.3) / std::pow(10 * std::numbers::pi / 180, 2)), 1e-14);
   // Iteration 1: I = 0 + dt/tau_I (I_place' = 50) = 10, x = clip(10 - 2) = 8; D, F use x' = 0.
-  st.step(px, py, th, 0);
+  st.step_pose(px, py, th);
   EXPECT_NEAR(st.I()[45], 10.0, 1e-12);
   EXPECT_NEAR(st.x()[45], 8.0, 1e-12);
   EXPECT_EQ(st.D()[45], 1.0);
@@ -68,7 +68,7 @@ TEST(PublishedStepper, FirstIterationsByHand) {
   EXPECT_EQ(e[45 * kAction], 0.0);  // x' = 0 still
   // Iteration 2: D = 1 + dt (0 - 8 * 1 * 0.6) = 0.952; e_i,45 = dt (y' - y~') y~' (1 - y~') 8.
   const double y1 = st.y()[0], yt1 = st.ytilde()[0];
-  st.step(px, py, th, 0);
+  st.step_pose(px, py, th);
   EXPECT_NEAR(st.D()[45], 1.0 - 0.01 * 8.0 * 0.6, 1e-14);
   st.eligibility(e.data());
   EXPECT_NEAR(e[45 * kAction], 0.01 * (y1 - yt1) * yt1 * (1 - yt1) * 8.0, 1e-15);

@@ -7,10 +7,10 @@
 #include <cmath>
 
 #include "common/errors.hpp"
-#include "integrate/published_stepper.hpp"
 #include "model/replay/mechanism.hpp"
 #include "sim/closed_loop.hpp"
 #include "sim/network_engine.hpp"
+#include "sim/published_engine.hpp"
 #include "sim/rng.hpp"
 #include "test_support.hpp"
 
@@ -54,6 +54,21 @@ std::vector<int> cells_of(const replay::Path& path) {
   std::vector<int> out;
   for (int i = 0; i < path.size(); ++i) out.push_back(path[i]);
   return out;
+}
+
+// One row of a trajectory on the published engine; which injection events it logged.
+struct RowEvents {
+  bool injection_start = false, injection_end = false;
+};
+RowEvents published_row(sim::PublishedEngine& eng, double t, const body::Pose& q, int reward) {
+  eng.row(t, q.x, q.y, q.theta, reward);
+  RowEvents ev;
+  for (const sim::EngineEvent& e : eng.events()) {
+    ev.injection_start = ev.injection_start || e.name == "replay_injection_start";
+    ev.injection_end = ev.injection_end || e.name == "replay_injection_end";
+  }
+  eng.events().clear();
+  return ev;
 }
 
 replay::Plan plan_of(const std::string& mechanism, const replay::Path& path, replay::Draws* draws = nullptr,
@@ -184,12 +199,9 @@ TEST(ReplayMechanism, ThePublishedStepperRecordsThePathAndInjectsOneCellPerItera
   const model::Params p = test::preset("reference", {"numerics.integrator=euler", "replay.mechanism=forward"});
   const model::Network net(p);
   const std::vector<double> W0 = sim::random_weights(net, 3);
-  integrate::PublishedStepper st(net, W0.data());
-  for (int k = 0; k <= 900; ++k) {
-    const body::Pose q = row_pose(0.01 * k);
-    st.step(q.x, q.y, q.theta, 0);
-  }
-  EXPECT_EQ(cells_of(st.replay_path()), kRowCells);
+  sim::PublishedEngine eng(net, W0.data());
+  for (int k = 0; k <= 900; ++k) published_row(eng, 0.01 * k, row_pose(0.01 * k), 0);
+  EXPECT_EQ(cells_of(eng.protocol().path()), kRowCells);
   // Reward iterations n = 1, 2, ...: the counter t_r = n dt; cell i of the plan is injected on
   // iteration 100 + i, the first iteration with t_r in its segment.
   const body::Pose g = row_pose(kPathEnd);
@@ -197,22 +209,23 @@ TEST(ReplayMechanism, ThePublishedStepperRecordsThePathAndInjectsOneCellPerItera
   int start = -1, end = -1;
   for (int n = 1; n <= 200; ++n) {
     std::array<double, kPlace> before;
-    std::copy(st.I(), st.I() + kPlace, before.begin());
-    const integrate::StepEvents ev = st.step(g.x, g.y, g.theta, 1);
+    const double* I = eng.stepper().I();
+    std::copy(I, I + kPlace, before.begin());
+    const RowEvents ev = published_row(eng, kPathEnd + 0.01 * n, g, 1);
     if (ev.injection_start) start = n;
     if (ev.injection_end) end = n;
     if (start > 0 && end < 0) {  // the cell whose current jumps most is the injected one
       int best = 0;
       for (int j = 1; j < kPlace; ++j)
-        if (st.I()[j] - before[j] > st.I()[best] - before[best]) best = j;
+        if (I[j] - before[j] > I[best] - before[best]) best = j;
       injected.push_back(best);
     }
   }
   EXPECT_EQ(start, 100);
   EXPECT_EQ(end, 108);
-  EXPECT_EQ(injected, cells_of(st.replay_plan()));
+  EXPECT_EQ(injected, cells_of(eng.protocol().plan()));
   EXPECT_EQ(injected, (std::vector<int>{42, 43, 44, 45, 46, 47, 48, 49}));
-  EXPECT_EQ(st.replay_path().size(), 0) << "the end of the reward period resets psi and the path";
+  EXPECT_EQ(eng.protocol().path().size(), 0) << "the end of the reward period resets psi and the path";
 }
 
 TEST(ReplayMechanism, TheContinuousEngineStopsAtEverySegmentEdge) {
@@ -327,11 +340,11 @@ TEST(ReplayMechanism, ReverseIsTheDefaultToTheBit) {
   const model::Params p = test::preset("reference", {"numerics.integrator=euler"});
   const model::Network net(p);
   const std::vector<double> W0 = sim::random_weights(net, 3);
-  integrate::PublishedStepper st(net, W0.data());
-  for (int k = 0; k < 300; ++k) st.step(row_pose(0.01 * k).x, 0.1, 0.0, 0);
+  sim::PublishedEngine eng(net, W0.data());
+  for (int k = 0; k < 300; ++k) published_row(eng, 0.01 * k, {row_pose(0.01 * k).x, 0.1, 0.0}, 0);
   int start = -1, end = -1;
   for (int n = 1; n <= 200; ++n) {
-    const integrate::StepEvents ev = st.step(row_pose(3.0).x, 0.1, 0.0, 1);
+    const RowEvents ev = published_row(eng, 3.0 + 0.01 * n, {row_pose(3.0).x, 0.1, 0.0}, 1);
     if (ev.injection_start) start = n;
     if (ev.injection_end) end = n;
   }
