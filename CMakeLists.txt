@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(revreplay VERSION 0.3.0 LANGUAGES C CXX)
+project(revreplay VERSION 0.4.0 LANGUAGES C CXX)
 
 # C is enabled because SUNDIALS' exported targets (nvecopenmp) need it.
 set(CMAKE_CXX_STANDARD 20)

@@ -186,6 +186,7 @@ Protocol::Count Protocol::count(double t) {
   }
   if (!window && injecting_) log(t, "replay_injection_end");
   injecting_ = window;
+  c.window = window;
   if (window) {
     const double mid = plan_[0].start + (double(window_k_++) + 0.5) * p_.dt;
     while (seg_ + 1 < n && mid >= plan_[seg_ + 1].start) ++seg_;

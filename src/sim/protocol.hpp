@@ -124,7 +124,8 @@ class Protocol {
 
   // ---- counted clock
   struct Count {
-    int segment = -1;  // the plan segment injected on this iteration, or -1
+    bool window = false;  // inside the injection window start_0 < t_r < end of the plan
+    int segment = -1;     // the plan segment injected on this iteration, or -1
     model::Rule rule = model::Rule::explore;
     bool ends = false;  // the period's last iteration: the phase is explore after it
   };

@@ -1,11 +1,12 @@
 // `revreplay trace`: the network driven along a prescribed trajectory, without a robot.
 //
-// Rows (t, x, y, theta, reward). The at-goal protocol is applied from the reward column as in
-// the closed loop: the first row of a run of +1 rows is the arrival (tag frozen, injection after
-// replay.delay when replay is on, reset after reward.goal_duration; a run that outlasts the
-// reset starts a new reward period); the first row of a run of -1 rows triggers the wall
-// procedure.
-//   Published stepper (integrator euler, scheme published): row n is iteration n.
+// Rows (t, x, y, theta, reward). The task protocol (sim/protocol.hpp) is applied from the reward
+// column as in the closed loop, through Protocol::on_signal on both engines: the first row of a
+// run of +1 rows is the arrival (tag frozen, the replay plan's injections when replay is on,
+// reset after reward.goal_duration; a run that outlasts the reset starts a new reward period);
+// the first row of a run of -1 rows triggers the wall procedure.
+//   Published engine (integrator euler, scheme published): row n is iteration n; a +1 row is a
+//   reward iteration (the counter counts +1 rows), a 0 row an exploration iteration.
 //   CVODE / plain Euler: the pose is the C^1 Hermite interpolant of the rows, the reward is
 //   piecewise constant (row k's value on [t_k, t_{k+1})), and every switch happens at its exact time.
 //   A pose jump between two rows (a new start: more than twice what the body can move in the

@@ -1,6 +1,6 @@
 // Replay mechanisms (parameter replay.mechanism): what place input the network receives during
-// the reward period. At each reward onset an engine (integrate/published_stepper.cpp,
-// sim/network_engine.cpp) asks the mechanism for a Plan: a short list of piecewise-constant
+// the reward period. At each reward onset the protocol (sim/protocol.cpp, for both engines)
+// asks the mechanism for a Plan: a short list of piecewise-constant
 // injection segments [start, start + length) after the onset, each injecting the place input of
 // one place-field centre, or that of the last exploration pose. The mechanism sees the Path: the
 // cells the engine itself recorded from the poses it was given since its last psi/eligibility
