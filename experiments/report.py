@@ -360,7 +360,7 @@ def main(sweeps, validation):
     # ---- both engines, the best cases at scale, the switch ablation, the sensitivity study
     sci, _ = science.sections(sweeps, validation)
     out.extend(sci)
-    for name in ("best_1000", "ablation_from_paper", "ablation_from_reference", "sensitivity", "sensitivity_box", "fig5_grid_default",
+    for name in ("best_1000", "tau1_1000", "ablation_from_paper", "ablation_from_reference", "sensitivity", "sensitivity_box", "fig5_grid_default",
                  "best_1000_default"):
         mp = os.path.join(sweeps, name, "manifest.json")
         if os.path.exists(mp):

@@ -524,6 +524,52 @@ def scale_section(sweeps):
     return w
 
 
+# ---------------------------------------------------------------------------------------------
+# 2b. The reported "no difference" comparison at scale
+def tau1_scale_section(sweeps):
+    """tau_e = 1 s, eta = 0.01 with and without replay, 1,000 paired experiments (tau1_1000)."""
+    w = ["## τe = 1 s, η = 0.01 at scale: 1,000 paired experiments × 20 trials\n"]
+    sw = open_sweep(sweeps, "tau1_1000")
+    if not sw:
+        return w + ["Not run (`experiments/tau1_1000.ini`).\n"]
+    a, b = sw.find(**{"replay.enabled": "true"}), sw.find(**{"replay.enabled": "false"})
+    n = min(sw.t[a].shape[0], sw.t[b].shape[0])
+    ta, tb = sw.t[a][:n], sw.t[b][:n]
+    la, lb = last10(ta), last10(tb)
+    pl = wilcoxon(la, lb)
+    lo, hi = bootstrap_ci(la, lb, lambda x, y: np.mean(x - y))
+    rb = rank_biserial(la, lb)
+    w.append("The paper reports no significant difference between replay and no replay at τe = 1 s, η = 0.01 "
+             "(6.92 s with, 6.21 s without). At 40 experiments our verdict depended on the seed and the engine "
+             "(above). `experiments/tau1_1000.ini`: fast engine, reference preset, seed 5, paired (experiment k of "
+             "both conditions shares its initial weights and start poses; the grid's conditions do not), 1,000 × 20. "
+             "Same tests as the best cases at scale.\n")
+    w.append("| N | replay last-10 | non-replay last-10 | ratio | mean difference [95 % CI] | rank-biserial | p (last-10) | stuck (replay / non-replay) |\n"
+             "|---|---|---|---|---|---|---|---|")
+    w.append("| %d | %.2f s | %.2f s | %.3f | %.2f s [%.2f, %.2f] | %.2f | %.2g | %d / %d |" % (
+        n, la.mean(), lb.mean(), la.mean() / lb.mean(), (la - lb).mean(), lo, hi, rb, pl,
+        stuck(sw.out[a][:n]), stuck(sw.out[b][:n])))
+    ratios, ps = [], []
+    for s0 in range(0, n - 39, 40):
+        xa, xb = la[s0:s0 + 40], lb[s0:s0 + 40]
+        ratios.append(xa.mean() / xb.mean())
+        ps.append(wilcoxon(xa, xb))
+    ratios, ps = np.array(ratios), np.array(ps)
+    w.append("")
+    if len(ps):
+        w.append("In %d disjoint paired blocks of 40 experiments (the paper's size) the ratio ranged %.2f–%.2f "
+                 "(median %.2f), and replay was significantly better (p < 0.05) in %d of them, significantly worse in %d.\n" % (
+                     len(ps), ratios.min(), ratios.max(), np.median(ratios), int(((ps < 0.05) & (ratios < 1)).sum()),
+                     int(((ps < 0.05) & (ratios > 1)).sum())))
+    holds = not (pl < 0.05)
+    w.append("**Does \"no difference at τe = 1 s, η = 0.01\" hold (fast engine)?** %s\n" % (
+        "**It holds**: p = %.2g at N = %d." % (pl, n) if holds else
+        "**No.** Replay is %.1f %% %s over the last 10 trials (p = %.2g at N = %d). The effect is small, so unpaired "
+        "40-experiment comparisons like the grid's often miss it; paired ones of the same size find it most of the time."
+        % (abs(1 - la.mean() / lb.mean()) * 100, "faster" if la.mean() < lb.mean() else "slower", pl, n)))
+    return w
+
+
 def fmt_trials(ks):
     ks = sorted(ks)
     return ", ".join(map(str, ks)) if ks else "none"
@@ -852,7 +898,7 @@ def sensitivity_plot(sw, mechs):
 def sections(sweeps, validation=None):
     """-> (markdown lines, {engine: claims}) for report.py."""
     eng, claims = engines_section(sweeps, validation)
-    out = eng + scale_section(sweeps) + ablation_section(sweeps) + sensitivity_section(sweeps)
+    out = eng + scale_section(sweeps) + tau1_scale_section(sweeps) + ablation_section(sweeps) + sensitivity_section(sweeps)
     return out, claims
 
 
