@@ -157,6 +157,13 @@ def compare(sw, a, b, n=None):
                 sb=stuck(ob), ratio=la.mean() / lb.mean(), p=wilcoxon(la, lb), toa=oa.mean(), tob=ob.mean(), n=len(la))
 
 
+def last10_test(ta, tb):
+    """The pre-specified paired test of the per-experiment last-10 means: -> (la, lb, p, (lo, hi), rank-biserial),
+    with the bootstrap 95 % interval of the mean paired difference."""
+    la, lb = last10(ta), last10(tb)
+    return la, lb, wilcoxon(la, lb), bootstrap_ci(la, lb, lambda x, y: np.mean(x - y)), rank_biserial(la, lb)
+
+
 def per_trial_p(ta, tb):
     return np.array([wilcoxon(ta[:, k], tb[:, k]) for k in range(ta.shape[1])])
 
@@ -483,10 +490,7 @@ def scale_section(sweeps):
             for lab, q in (("raw", p), ("holm", holm(p)), ("bh", bh(p))):
                 sig = (q < 0.05) & better
                 sets[lab] = ([i + 1 for i in range(len(q)) if sig[i] and i + 1 >= 19], [i + 1 for i in range(len(q)) if sig[i] and i + 1 < 19])
-            la, lb = last10(ta), last10(tb)
-            pl = wilcoxon(la, lb)
-            lo, hi = bootstrap_ci(la, lb, lambda x, y: np.mean(x - y))
-            rb = rank_biserial(la, lb)
+            la, lb, pl, (lo, hi), rb = last10_test(ta, tb)
             curves[k].append((n, pl, [len(sets[x][0]) for x in ("raw", "holm", "bh")], p))
             w.append("| %s | %d | %.2f s | %.2f s | %.3f | %.2f s [%.2f, %.2f] | %.2f | %.2g | %d / %d / %d | %d / %d / %d |" % (
                 k, n, la.mean(), lb.mean(), la.mean() / lb.mean(), (la - lb).mean(), lo, hi, rb, pl,
@@ -534,11 +538,7 @@ def tau1_scale_section(sweeps):
         return w + ["Not run (`experiments/tau1_1000.ini`).\n"]
     a, b = sw.find(**{"replay.enabled": "true"}), sw.find(**{"replay.enabled": "false"})
     n = min(sw.t[a].shape[0], sw.t[b].shape[0])
-    ta, tb = sw.t[a][:n], sw.t[b][:n]
-    la, lb = last10(ta), last10(tb)
-    pl = wilcoxon(la, lb)
-    lo, hi = bootstrap_ci(la, lb, lambda x, y: np.mean(x - y))
-    rb = rank_biserial(la, lb)
+    la, lb, pl, (lo, hi), rb = last10_test(sw.t[a][:n], sw.t[b][:n])
     w.append("The paper reports no significant difference between replay and no replay at τe = 1 s, η = 0.01 "
              "(6.92 s with, 6.21 s without). At 40 experiments our verdict depended on the seed and the engine "
              "(above). `experiments/tau1_1000.ini`: fast engine, reference preset, seed 5, paired (experiment k of "

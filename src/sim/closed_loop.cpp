@@ -128,6 +128,15 @@ bool PinDetector::add(double t, double dt, double commanded_speed, double moved)
 
 namespace {
 
+bool stop_requested(const std::atomic<bool>* stop) { return stop && stop->load(std::memory_order_relaxed); }
+
+// An engine's events (its protocol's log) to the observer, then cleared.
+void forward_events(std::vector<EngineEvent>& events, ExperimentObserver* obs, const ExperimentSpec& spec, int trial) {
+  if (obs)
+    for (const auto& e : events) obs->event(spec, trial, e.t, e.name);
+  events.clear();
+}
+
 // An outside agent's target heading (ExperimentObserver::decide), wrapped into [0, 2pi); the
 // network's when the agent returns NaN.
 double outside_target(ExperimentObserver& obs, const ExperimentSpec& spec, int trial, const DecisionPoint& d, double own) {
@@ -188,16 +197,9 @@ class ReferenceLoop {
     PinDetector pins;
   };
 
-  bool stopped() const { return stop_ && stop_->load(std::memory_order_relaxed); }
+  bool stopped() const { return stop_requested(stop_); }
   const double* W() const { return eng_.stepper().W(); }
-
-  // The engine's events (the protocol's log) to the observer.
-  void forward_events(int trial) {
-    auto& ev = eng_.events();
-    if (obs_)
-      for (const auto& e : ev) obs_->event(spec_, trial, e.t, e.name);
-    ev.clear();
-  }
+  void forward_events(int trial) { sim::forward_events(eng_.events(), obs_, spec_, trial); }
 
   // false when interrupted (the trial is then not finished).
   bool run_trial(int trial, TrialRecord& rec) {
@@ -477,14 +479,8 @@ class ContinuousLoop {
   }
 
  private:
-  bool stopped() const { return stop_ && stop_->load(std::memory_order_relaxed); }
-
-  void forward_events(int trial) {
-    auto& ev = eng_.events();
-    if (obs_)
-      for (const auto& e : ev) obs_->event(spec_, trial, e.t, e.name);
-    ev.clear();
-  }
+  bool stopped() const { return stop_requested(stop_); }
+  void forward_events(int trial) { sim::forward_events(eng_.events(), obs_, spec_, trial); }
 
   // The pinning diagnostic over the path's knots in (from, to]; speed(t) is the commanded speed.
   template <class Speed>

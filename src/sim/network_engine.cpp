@@ -19,7 +19,6 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Offset of the bound witnesses: a weight is clipped when it reaches -1e-12, released when its
 // push exceeds 1e-12; psi is capped at psi_max + 1e-12 (then set to psi_max).
 constexpr double kWitnessOffset = 1e-12;
-bool reached(double t, double target) { return t >= target - 1e-12 * std::max(1.0, std::fabs(target)); }
 }  // namespace
 
 // ---- the three systems the integrators see

@@ -5,10 +5,6 @@
 
 namespace revreplay::sim {
 
-namespace {
-bool reached(double t, double target) { return t >= target - 1e-12 * std::max(1.0, std::fabs(target)); }
-}  // namespace
-
 const char* phase_name(Phase p) {
   switch (p) {
     case Phase::explore: return "explore";
@@ -60,9 +56,7 @@ void Protocol::begin_reward(double t) {
 
 void Protocol::begin_wall(double t) {
   log(t, "wall");
-  injecting_ = false;
-  t_inj_on_ = t_inj_off_ = kInf;
-  drive_ = PhaseDrive{};
+  set_explore();  // the table's wall rows differ from exploration only in these fields
   if (p_.wall_network == model::WallNetwork::running) {
     phase_ = Phase::wall_running;
     drive_.reward = -1.0;
@@ -72,7 +66,6 @@ void Protocol::begin_wall(double t) {
   phase_ = Phase::hold;
   drive_.input = Input::none;
   drive_.frozen = true;
-  t_end_ = kInf;
 }
 
 void Protocol::end_hold(double t) {

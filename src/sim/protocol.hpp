@@ -47,6 +47,8 @@
 // stuck_at_wall.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
@@ -58,6 +60,10 @@ namespace revreplay::sim {
 
 enum class Phase { explore, goal, wall_running, hold };
 const char* phase_name(Phase p);
+
+// A clock has reached a switch time (to round-off: 1e-12 relative, or absolute below 1 s). The
+// exact clock's switches and the continuous engine's integration targets use this one test.
+inline bool reached(double t, double target) { return t >= target - 1e-12 * std::max(1.0, std::fabs(target)); }
 
 // What the place cells receive as external input in a phase.
 enum class Input { pose, none, segment };
@@ -90,7 +96,6 @@ class Protocol {
 
   Phase phase() const { return phase_; }
   const PhaseDrive& drive() const { return drive_; }
-  bool replay_on() const { return replay_on_; }
   // The replay mechanism's random stream (replay.mechanism = shuffled); not owned.
   void set_replay_draws(model::replay::Draws* draws) { draws_ = draws; }
 
