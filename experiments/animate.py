@@ -767,14 +767,18 @@ INTERRUPTED = []
 
 
 def on_signal(signum, _frame):
+    # A signal may come twice (Ctrl-C reaches the process group, and revreplay animate passes it
+    # on): the first stops the work, a later one must not break the clean-up of the .tmp file.
+    first = not INTERRUPTED
     INTERRUPTED.append(signum)
-    raise KeyboardInterrupt
+    if first:
+        raise KeyboardInterrupt
 
 
 def main(argv):
     import signal
 
-    for sig in (signal.SIGINT, signal.SIGTERM):
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         if signal.getsignal(sig) is not signal.SIG_IGN:
             signal.signal(sig, on_signal)
     try:

@@ -41,12 +41,12 @@ class KinematicBody final : public Body {
  public:
   explicit KinematicBody(const BodyConfig& cfg) : cfg_(cfg) {
     if (!(cfg.arena_radius > kFootprintRadius + 0.01) || !std::isfinite(cfg.arena_radius))
-      throw InputError("kinematic body: arena_radius must exceed the footprint radius 0.12 m");
+      throw InputError("kinematic body: arena.radius must exceed the footprint radius 0.12 m by 0.01 m");
     if (!(cfg.wheel_track > 0) || !(cfg.max_wheel_speed > 0))
-      throw InputError("kinematic body: wheel_track and max_wheel_speed must be > 0");
+      throw InputError("kinematic body: body.wheel_track and body.max_wheel_speed must be > 0");
     if (!(cfg.sonar_offset >= 0) || cfg.sonar_offset >= cfg.arena_radius)
-      throw InputError("kinematic body: sonar_offset must be in [0, arena_radius)");
-    if (!(cfg.sonar_max > 0)) throw InputError("kinematic body: sonar_max must be > 0");
+      throw InputError("kinematic body: body.sonar_offset must be in [0, arena.radius)");
+    if (!(cfg.sonar_max > 0)) throw InputError("kinematic body: body.sonar_max must be > 0");
     reset(Pose{});
   }
 

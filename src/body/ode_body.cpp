@@ -284,21 +284,21 @@ class OdeBody final : public Body {
   static void validate(const BodyConfig& c) {
     auto finite = [](double x) { return std::isfinite(x); };
     if (!finite(c.arena_radius) || c.arena_radius <= 0.3)
-      throw InputError("ODE body: arena_radius must be finite and > 0.3 m");
-    if (!finite(c.mass) || c.mass <= 0) throw InputError("ODE body: mass must be > 0");
+      throw InputError("ODE body: arena.radius must be finite and > 0.3 m");
+    if (!finite(c.mass) || c.mass <= 0) throw InputError("ODE body: body.mass must be > 0");
     if (!finite(c.wheel_track) || c.wheel_track <= kWheelWidth || c.wheel_track > 0.5)
-      throw InputError("ODE body: wheel_track must be in (0.02, 0.5] m");
+      throw InputError("ODE body: body.wheel_track must be in (0.02, 0.5] m");
     if (!finite(c.wheel_diameter) || c.wheel_diameter <= 0.02 ||
         0.5 * c.wheel_diameter >= kChassisZ)
-      throw InputError("ODE body: wheel_diameter must be in (0.02, 0.16) m");
+      throw InputError("ODE body: body.wheel_diameter must be in (0.02, 0.16) m");
     if (!finite(c.max_wheel_speed) || c.max_wheel_speed <= 0)
-      throw InputError("ODE body: max_wheel_speed must be > 0");
+      throw InputError("ODE body: body.max_wheel_speed must be > 0");
     if (!finite(c.sonar_offset) || c.sonar_offset < 0 || c.sonar_offset >= c.arena_radius)
-      throw InputError("ODE body: sonar_offset must be in [0, arena_radius)");
+      throw InputError("ODE body: body.sonar_offset must be in [0, arena.radius)");
     if (!finite(c.sonar_max) || c.sonar_max <= 0)
-      throw InputError("ODE body: sonar_max must be > 0");
+      throw InputError("ODE body: body.sonar_max must be > 0");
     if (!finite(c.physics_dt) || c.physics_dt <= 0 || c.physics_dt > 0.05)
-      throw InputError("ODE body: physics_dt must be in (0, 0.05] s");
+      throw InputError("ODE body: body.physics_dt must be in (0, 0.05] s");
   }
 
   // Regular N-gon of static boxes whose inner faces are tangent to the circle of radius R; N is

@@ -26,7 +26,7 @@ po::options_description accuracy_options() {
       ("trajectory", po::value<std::string>(),
        "trajectory CSV (default: DATA/validation/trajectories/winding_two_goals.csv, a winding path with a wall hit, "
        "two goal visits with replay and a new start; DATA is the installed share/revreplay or the source tree)")
-      ("seed", po::value<unsigned long long>()->default_value(1), "seed of the initial weights")
+      ("seed", po::value<std::string>()->default_value("1"), "seed of the initial weights")
       ("dts", po::value<std::string>()->default_value("0.02,0.01,0.005,0.002,0.001,0.0005,0.0001"), "Euler steps (s)")
       ("rtols", po::value<std::string>()->default_value("1e-3,1e-4,1e-5,1e-6,1e-7,1e-8,1e-9"), "CVODE tolerances")
       ("reference-rtol", po::value<double>()->default_value(1e-10), "reference CVODE rtol (confirmed at a tenth)")
@@ -38,7 +38,7 @@ po::options_description accuracy_options() {
 
 experiment::AccuracySpec accuracy_spec(const po::variables_map& vm) {
   experiment::AccuracySpec spec;
-  spec.seed = vm["seed"].as<unsigned long long>();
+  spec.seed = seed_option(vm);
   spec.dts = parse_number_list(vm["dts"].as<std::string>(), "dts");
   spec.rtols = parse_number_list(vm["rtols"].as<std::string>(), "rtols");
   spec.ref_rtol = vm["reference-rtol"].as<double>();
@@ -105,8 +105,10 @@ int cmd_accuracy(int argc, char** argv) {
   io::Json inputs;
   inputs.str("trajectory", traj).str("trajectory_sha256", io::file_sha256(traj, "--trajectory"));
   add_model_input_digests(vm, inputs);
-  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, false);
-  const std::string out = dir->path();
+  std::vector<std::string> input_files = model_input_paths(vm);
+  input_files.push_back(traj);
+  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, {"accuracy", input_files, true, false});
+  const std::string out = dir->out();  // the staging directory, swapped in by commit()
   spec.stop = &interrupt_flag();
 
   const experiment::AccuracyResult r = experiment::run_accuracy(rc.params, rows, spec, !vm.count("quiet"));
@@ -128,10 +130,9 @@ int cmd_accuracy(int argc, char** argv) {
       .raw("inputs", inputs.dump())
       .raw("config", io::params_json(rc.params))
       .raw("result", j.dump());
-  io::write_text(out + "/manifest.json", m.dump() + "\n");
-  throw_if_interrupted();
-  dir->commit();
-  print_summary(spec, r, out);
+  io::write_text(out + "/manifest.json", io::seal(m.dump()));
+  dir->commit();  // the commit point: a signal before it leaves the directory as it was
+  print_summary(spec, r, dir->path());
   return 0;
 }
 

@@ -20,6 +20,7 @@
 
 #include "cli/common.hpp"
 #include "common/errors.hpp"
+#include "common/interrupt.hpp"
 
 namespace revreplay::cli {
 namespace {
@@ -91,7 +92,7 @@ void check_output(const std::string& opt, const std::string& path, std::initiali
 
 // Runs argv[0] (a path, or a name looked up in PATH) with argv, waits, returns its exit code
 // (128 + signal if it was killed). An interpreter that cannot be executed is reported by errno.
-int run_child(const std::vector<std::string>& args, bool from_env) {
+int run_child(const std::vector<std::string>& args, bool from_env, const std::string& output) {
   std::vector<char*> cargv;
   for (const auto& a : args) cargv.push_back(const_cast<char*>(a.c_str()));
   cargv.push_back(nullptr);
@@ -99,27 +100,28 @@ int run_child(const std::vector<std::string>& args, bool from_env) {
   if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error(std::string("animate: pipe: ") + std::strerror(errno));
   std::cout.flush();
   std::cerr.flush();
-  // As system(3): while the script runs, Ctrl-C (which reaches the whole process group) is the
-  // script's to handle; its exit code (130) is then ours. The child gets the default actions back.
-  struct sigaction ignore {}, old_int {}, old_quit {};
-  ignore.sa_handler = SIG_IGN;
-  sigemptyset(&ignore.sa_mask);
-  sigaction(SIGINT, &ignore, &old_int);
-  sigaction(SIGQUIT, &ignore, &old_quit);
-  const auto restore = [&] {
-    sigaction(SIGINT, &old_int, nullptr);
-    sigaction(SIGQUIT, &old_quit, nullptr);
-  };
+  // While the script runs, a SIGINT, SIGTERM or SIGHUP that reaches this process is passed on to
+  // it (common/interrupt.hpp); the script removes its .tmp file and exits 128 + signal, which is
+  // then ours. Signals are blocked across fork so that none is lost between fork and set_child.
+  sigset_t block, old_mask;
+  sigemptyset(&block);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&block, sig);
+  sigprocmask(SIG_BLOCK, &block, &old_mask);
   const pid_t pid = fork();
   if (pid < 0) {
     const int err = errno;
-    restore();
+    sigprocmask(SIG_SETMASK, &old_mask, nullptr);
     close(fds[0]);
     close(fds[1]);
     throw std::runtime_error(std::string("animate: fork: ") + std::strerror(err));
   }
   if (pid == 0) {
-    restore();
+    // The child starts with the default actions and the mask it would have had.
+    struct sigaction dfl {};
+    dfl.sa_handler = SIG_DFL;
+    sigemptyset(&dfl.sa_mask);
+    for (int sig : {SIGINT, SIGTERM, SIGHUP, SIGPIPE}) sigaction(sig, &dfl, nullptr);
+    sigprocmask(SIG_SETMASK, &old_mask, nullptr);
     close(fds[0]);
     execvp(cargv[0], cargv.data());
     const int err = errno;
@@ -127,6 +129,9 @@ int run_child(const std::vector<std::string>& args, bool from_env) {
     (void)w;
     _exit(127);
   }
+  interrupt::set_child(pid);
+  sigprocmask(SIG_SETMASK, &old_mask, nullptr);
+  if (interrupt::flag().load()) kill(pid, interrupt::signal_number() ? interrupt::signal_number() : SIGINT);
   close(fds[1]);
   int err = 0;
   ssize_t got;
@@ -137,20 +142,28 @@ int run_child(const std::vector<std::string>& args, bool from_env) {
   int status = 0;
   while (waitpid(pid, &status, 0) < 0) {
     if (errno != EINTR) {
-      restore();
+      interrupt::set_child(0);
       throw std::runtime_error(std::string("animate: waitpid: ") + std::strerror(errno));
     }
   }
-  restore();
+  interrupt::set_child(0);
   if (got == static_cast<ssize_t>(sizeof err)) {
     const std::string what = "cannot run the Python interpreter '" + io::shown(args[0]) + "'" +
                              (from_env ? " (REVREPLAY_PYTHON)" : "") + ": " + std::strerror(err);
     if (from_env) throw InputError(what);
     throw std::runtime_error(what + "; install python3-matplotlib or set REVREPLAY_PYTHON");
   }
-  if (WIFEXITED(status)) return WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-  return 1;
+  const int rc = WIFEXITED(status) ? WEXITSTATUS(status) : WIFSIGNALED(status) ? 128 + WTERMSIG(status) : 1;
+  if (rc != 0) return rc;
+  // Success is the promised file in place, and no signal before this point.
+  std::error_code ec;
+  if (!fs::is_regular_file(output, ec) || fs::file_size(output, ec) == 0)
+    throw std::runtime_error("animate: the script exited 0 but did not write '" + io::shown(output, 200) + "'");
+  if (!interrupt::commit()) {
+    fs::remove(output, ec);  // the interrupted command leaves nothing
+    return interrupt::exit_code();
+  }
+  return 0;
 }
 
 po::options_description animate_options() {
@@ -263,7 +276,9 @@ int cmd_animate(int argc, char** argv) {
     args.insert(args.end(), {std::string("--") + o, number_text(vm[o].as<double>())});
   }
   if (vm.count("dpi")) args.insert(args.end(), {"--dpi", std::to_string(vm["dpi"].as<long long>())});
-  return run_child(args, from_env);
+  const std::string output = vm.count("out") ? vm["out"].as<std::string>()
+                             : vm.count("frame-png") ? vm["frame-png"].as<std::string>() : vm["raster"].as<std::string>();
+  return run_child(args, from_env, output);
 }
 
 }  // namespace revreplay::cli

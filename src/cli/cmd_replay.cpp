@@ -80,7 +80,7 @@ int cmd_replay_analysis(int argc, char** argv) {
       ("psi-maxes", po::value<std::string>()->default_value("2,4,6"), "intrinsic plasticity ceilings to compare")
       ("path", po::value<std::vector<std::string>>()->composing(), "prescribed trajectory CSV(s) with goal visits")
       ("runs", po::value<int>()->default_value(3), "closed-loop experiments whose trial paths are analysed")
-      ("seed", po::value<unsigned long long>()->default_value(1), "seed");
+      ("seed", po::value<std::string>()->default_value("1"), "seed");
   add_output_options(desc, false);
   add_model_options(desc);
   po::variables_map vm;
@@ -106,14 +106,16 @@ int cmd_replay_analysis(int argc, char** argv) {
   for (const auto& f : paths) spec.paths.emplace_back(std::filesystem::path(f).stem().string(), io::read_trajectory(f));
   spec.runs = vm["runs"].as<int>();
   if (spec.runs < 0 || spec.runs > 1000) throw InputError("--runs " + std::to_string(spec.runs) + " must be in [0, 1000]");
-  spec.seed = vm["seed"].as<unsigned long long>();
+  spec.seed = seed_option(vm);
   io::Json inputs;
   std::vector<std::string> path_sums;
   for (const auto& f : paths) path_sums.push_back(io::file_sha256(f, "--path"));
   inputs.strings("paths", paths).strings("paths_sha256", path_sums);
   add_model_input_digests(vm, inputs);
-  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, false);
-  const std::string out = dir->path();
+  std::vector<std::string> input_files = model_input_paths(vm);
+  input_files.insert(input_files.end(), paths.begin(), paths.end());
+  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, {"replay-analysis", input_files, true, false});
+  const std::string out = dir->out();  // the staging directory, swapped in by commit()
   spec.stop = &interrupt_flag();
 
   const experiment::ReplayStudyResult res = experiment::run_replay_study(rc.params, spec);
@@ -127,10 +129,9 @@ int cmd_replay_analysis(int argc, char** argv) {
       .raw("inputs", inputs.dump())
       .raw("config", io::params_json(rc.params))
       .integer("events", long(res.events.size()));
-  io::write_text(out + "/manifest.json", m.dump() + "\n");
-  throw_if_interrupted();
-  dir->commit();
-  std::cerr << "replay-analysis: " << res.events.size() << " replay events, wrote " << out << "\n";
+  io::write_text(out + "/manifest.json", io::seal(m.dump()));
+  dir->commit();  // the commit point: a signal before it leaves the directory as it was
+  std::cerr << "replay-analysis: " << res.events.size() << " replay events, wrote " << dir->path() << "\n";
   return 0;
 }
 

@@ -13,6 +13,8 @@
 #include "common/errors.hpp"
 #include "io/config.hpp"
 #include "io/integrity.hpp"
+#include "io/manifest.hpp"
+#include "version.hpp"
 
 namespace revreplay::cli {
 namespace {
@@ -72,6 +74,22 @@ RerunManifest parse_rerun_manifest(const std::string& text, const std::string& w
     if (!a.is_string()) throw InputError(where + ": \"argv\" holds a non-string");
     out.argv.push_back(a.get<std::string>());
   }
+  // What is executed is the command as it was parsed (full option names), not as it was typed.
+  if (m.contains("normalised_argv")) {
+    if (!m["normalised_argv"].is_array()) throw InputError(where + ": \"normalised_argv\" is not an array");
+    std::vector<std::string> norm;
+    for (const json& a : m["normalised_argv"]) {
+      if (!a.is_string()) throw InputError(where + ": \"normalised_argv\" holds a non-string");
+      norm.push_back(a.get<std::string>());
+    }
+    if (norm.size() < 2 || out.argv.size() < 2 || norm[1] != out.argv[1])
+      throw InputError(where + ": \"normalised_argv\" and \"argv\" name different commands");
+    out.argv = norm;
+  }
+  if (m.contains("build") && m["build"].is_object()) {
+    out.version = m["build"].value("version", std::string());
+    out.git_revision = m["build"].value("git_revision", std::string());
+  }
   // Only the commands that write a manifest can be repeated; a manifest naming `rerun` (or
   // anything else) would otherwise make rerun call itself, or run what no run wrote.
   static const std::set<std::string> repeatable = {"run", "sweep", "merge", "trace", "accuracy", "replay-analysis"};
@@ -104,7 +122,9 @@ int cmd_rerun(int argc, char** argv) {
   if (!parse(argc, argv, desc, vm, "usage: revreplay rerun --manifest DIR/manifest.json --out NEW_DIR")) return 0;
   if (!vm.count("manifest") || !vm.count("out")) throw InputError("--manifest and --out are required (see --help)");
   const std::string where = vm["manifest"].as<std::string>();
-  const RerunManifest m = parse_rerun_manifest(io::read_file(where, "--manifest"), where);
+  const std::string text = io::read_file(where, "--manifest");
+  const RerunManifest m = parse_rerun_manifest(text, where);
+  io::check_seal(text, where);  // a manifest edited since it was written is not repeated
   const std::vector<std::string>& args = m.argv;
   const std::string& cwd = m.cwd;
   const auto& files = m.inputs;
@@ -116,20 +136,19 @@ int cmd_rerun(int argc, char** argv) {
       throw InputError("rerun: input '" + io::shown(path, 200) + "' has changed since the run (sha256 " + sum.substr(0, 16) +
                        "... then, " + now.substr(0, 16) + "... now)");
   }
+  if (m.version != kVersion || m.git_revision != kGitRevision)
+    std::cerr << "rerun: note: the manifest was written by revreplay " << io::shown(m.version) << " ("
+              << io::shown(m.git_revision) << "), this is " << kVersion << " (" << kGitRevision
+              << "); the results may differ (docs/cli.md, rerun)\n";
   const std::string out = std::filesystem::absolute(vm["out"].as<std::string>()).string();
   std::vector<std::string> next;
   for (std::size_t k = 1; k < args.size(); ++k) {
-    // The new directory's ownership is decided here, not by the old run's flags.
-    if (args[k] == "--resume" || args[k] == "--force") continue;
-    if (args[k] == "--out" && k + 1 < args.size()) {
-      ++k;
-      continue;
-    }
-    if (args[k].rfind("--out=", 0) == 0) continue;
+    // The new directory's ownership is decided here, not by the old run's flags (the normalised
+    // argv spells every option out: `--out=DIR`, `--force`, `--resume`).
+    if (args[k] == "--resume" || args[k] == "--force" || args[k].rfind("--out=", 0) == 0) continue;
     next.push_back(args[k]);
   }
-  next.push_back("--out");
-  next.push_back(out);
+  next.push_back("--out=" + out);
   if (vm.count("force")) next.push_back("--force");
   if (!cwd.empty() && chdir(cwd.c_str()) != 0) throw InputError("rerun: cannot enter the run's directory '" + cwd + "'");
   std::vector<char*> cargv;

@@ -5,8 +5,10 @@
 
 #include "cli/common.hpp"
 #include "common/errors.hpp"
+#include "common/interrupt.hpp"
 #include "experiment/runner.hpp"
 #include "io/manifest.hpp"
+#include "sim/preflight.hpp"
 
 namespace revreplay::cli {
 namespace {
@@ -29,7 +31,7 @@ po::options_description run_options() {
       ("out", po::value<std::string>(), "output directory")
       ("trials", po::value<int>()->default_value(20), "trials per experiment")
       ("experiments", po::value<int>()->default_value(40), "independent experiments")
-      ("seed", po::value<unsigned long long>()->default_value(1), "seed of every random stream")
+      ("seed", po::value<std::string>()->default_value("1"), "seed of every random stream")
       ("body", po::value<std::string>(), "robot body: ode|kinematic (body.model)")
       ("record-trajectory", "write every pose (10 ms) and event to DIR/trajectories/")
       ("record-weights", "write the weights at the start and after every trial to DIR/weights/")
@@ -77,7 +79,7 @@ experiment::RunSpec run_spec(const po::variables_map& vm, const io::ResolvedConf
   spec.params = rc.params;
   spec.trials = vm["trials"].as<int>();
   spec.experiments = vm["experiments"].as<int>();
-  spec.seed = vm["seed"].as<unsigned long long>();
+  spec.seed = seed_option(vm);
   spec.threads = threads.n;
   spec.out = vm["out"].as<std::string>();
   spec.record_trajectory = vm.count("record-trajectory") > 0;
@@ -124,6 +126,9 @@ std::string run_manifest(const RunManifest& r, const experiment::RunOutcome& o) 
       .integer("resumed", o.resumed)
       .integer("failed", long(o.failures.size()))
       .boolean("interrupted", o.interrupted)
+      .boolean("record_trajectory", spec.record_trajectory)
+      .boolean("record_weights", spec.record_weights)
+      .boolean("record_activity", spec.record_activity)
       .num("wall_seconds", o.wall_seconds)
       .num("simulated_seconds", o.simulated_seconds)
       .num("real_time_factor_per_thread",
@@ -138,7 +143,7 @@ std::string run_manifest(const RunManifest& r, const experiment::RunOutcome& o) 
       .raw("run", run.dump())
       .strings("files", spec.record_activity ? std::vector<std::string>{"trials.csv", "parts/", "provenance.json", "activity/"}
                                              : std::vector<std::string>{"trials.csv", "parts/", "provenance.json"});
-  return m.dump() + "\n";
+  return io::seal(m.dump());
 }
 
 void print_outcome(const experiment::RunSpec& spec, const experiment::RunOutcome& o) {
@@ -162,18 +167,33 @@ int cmd_run(int argc, char** argv) {
   io::Json inputs;
   add_model_input_digests(vm, inputs);
   if (spec.record_activity) spec.activity_attrs = activity_attributes(argc, argv, rc, spec);
-  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, true);
+  sim::preflight(rc.params);  // the body and the start pose, before anything is written
+  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, {"run", model_input_paths(vm), false, true});
   dir->keep_on_failure();  // finished experiments stay for --resume
 
   const std::atomic<bool>& stop = interrupt_flag();
   const std::string started = io::now_utc();
-  const experiment::RunOutcome o = experiment::run_experiments(spec, stop);
-  experiment::write_trials(spec.out, o);
-  io::write_text(spec.out + "/manifest.json", run_manifest({argc, argv, rc, spec, threads, inputs, started}, o));
+  experiment::RunOutcome o = experiment::run_experiments(spec, stop);
+  const RunManifest what{argc, argv, rc, spec, threads, inputs, started};
+  if (!o.interrupted) {
+    // trials.csv and the manifest come together, or (a signal first) not at all.
+    io::PendingFiles files;
+    experiment::write_trials(files, spec.out, o);
+    files.write(spec.out + "/manifest.json", run_manifest(what, o));
+    if (interrupt::commit()) {
+      files.commit();
+      print_outcome(spec, o);
+      dir->commit();
+      return o.failures.empty() ? 0 : 3;
+    }
+    o.interrupted = true;
+  }
+  io::PendingFiles files;
+  experiment::write_trials(files, spec.out, o);
+  files.write(spec.out + "/manifest.json", run_manifest(what, o));
+  files.commit();
   print_outcome(spec, o);
-  if (o.interrupted) return 128 + (experiment::interrupt_signal() ? experiment::interrupt_signal() : SIGINT);
-  dir->commit();
-  return o.failures.empty() ? 0 : 3;
+  return interrupt::exit_code();
 }
 
 }  // namespace revreplay::cli

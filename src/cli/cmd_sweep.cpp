@@ -6,6 +6,7 @@
 
 #include "cli/common.hpp"
 #include "common/errors.hpp"
+#include "common/interrupt.hpp"
 #include "experiment/runner.hpp"
 #include "experiment/sweep.hpp"
 #include "io/config.hpp"
@@ -68,6 +69,7 @@ std::string manifest(const experiment::SweepConfig& cfg, const std::string& comm
       .str("command", o ? "sweep" : "merge")
       .str("command_line", command_line)
       .strings("argv", argv)
+      .strings("normalised_argv", normalised_argv())
       .str("cwd", current_dir())
       .str("started_at", started)
       .raw("build", io::build_info_json())
@@ -79,7 +81,15 @@ std::string manifest(const experiment::SweepConfig& cfg, const std::string& comm
       .boolean("paired", cfg.paired)
       .raw("conditions", conds.dump())
       .raw("run", run.dump());
-  return m.dump() + "\n";
+  return io::seal(m.dump());
+}
+
+// The files a sweep reads: the sweep file and the presets it names that are files.
+std::vector<std::string> input_paths(const experiment::SweepConfig& cfg) {
+  std::vector<std::string> v{cfg.path};
+  for (const auto& c : cfg.conditions)
+    if (io::embedded_preset(c.preset).empty()) v.push_back(c.preset);
+  return v;
 }
 
 }  // namespace
@@ -111,22 +121,40 @@ int cmd_sweep(int argc, char** argv) {
   }
   if (!vm.count("out")) throw InputError("--out is required (see --help)");
   const std::string out = vm["out"].as<std::string>();
-  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, true);
+  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, {"sweep", input_paths(cfg), false, true});
   dir->keep_on_failure();  // finished items stay for --resume
   const std::atomic<bool>& stop = interrupt_flag();
   const std::string started = io::now_utc();
-  const experiment::SweepOutcome o = experiment::run_sweep(cfg, out, threads, shard, vm.count("resume") > 0,
-                                                           vm.count("quiet") > 0, stop);
-  if (shard.n == 1) experiment::assemble(cfg, out);
-  io::write_text(out + (shard.n == 1 ? "/manifest.json" : "/manifest_shard" + std::to_string(shard.k) + ".json"),
-                 manifest(cfg, command_line(argc, argv), argv_list(argc, argv), started, &o, vm["shard"].as<std::string>(), tc));
-  std::cerr << "sweep: " << o.done << "/" << o.items << " items (" << o.resumed << " resumed, " << o.failed
-            << " failed) in " << o.wall_seconds << " s, " << o.simulated_seconds << " s simulated";
-  if (o.interrupted) std::cerr << ", interrupted";
-  std::cerr << ", wrote " << out << "\n";
-  if (o.interrupted) return 128 + (experiment::interrupt_signal() ? experiment::interrupt_signal() : SIGINT);
-  dir->commit();
-  return o.failed ? 3 : 0;
+  experiment::SweepOutcome o = experiment::run_sweep(cfg, out, threads, shard, vm.count("resume") > 0,
+                                                     vm.count("quiet") > 0, stop);
+  const std::string mpath = out + (shard.n == 1 ? "/manifest.json" : "/manifest_shard" + std::to_string(shard.k) + ".json");
+  auto write_outputs = [&](io::PendingFiles& files) {
+    if (shard.n == 1) experiment::assemble(cfg, out, files);
+    files.write(mpath, manifest(cfg, command_line(argc, argv), argv_list(argc, argv), started, &o, vm["shard"].as<std::string>(), tc));
+  };
+  auto report = [&] {
+    std::cerr << "sweep: " << o.done << "/" << o.items << " items (" << o.resumed << " resumed, " << o.failed
+              << " failed) in " << o.wall_seconds << " s, " << o.simulated_seconds << " s simulated";
+    if (o.interrupted) std::cerr << ", interrupted";
+    std::cerr << ", wrote " << out << "\n";
+  };
+  if (!o.interrupted) {
+    // The assembled tables and the manifest come together, or (a signal first) not at all.
+    io::PendingFiles files;
+    write_outputs(files);
+    if (interrupt::commit()) {
+      files.commit();
+      report();
+      dir->commit();
+      return o.failed ? 3 : 0;
+    }
+    o.interrupted = true;
+  }
+  io::PendingFiles files;
+  write_outputs(files);
+  files.commit();
+  report();
+  return interrupt::exit_code();
 }
 
 int cmd_merge(int argc, char** argv) {
@@ -146,18 +174,21 @@ int cmd_merge(int argc, char** argv) {
   if (!vm.count("shards")) throw InputError("merge: give at least one shard directory");
   const std::vector<std::string> sets = vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>{};
   const experiment::SweepConfig cfg = experiment::read_sweep(vm["config"].as<std::string>(), sets);
-  const std::string out = vm["out"].as<std::string>();
-  for (const auto& s : vm["shards"].as<std::vector<std::string>>()) {
-    std::error_code ec;
-    if (std::filesystem::equivalent(s, out, ec)) throw InputError("merge: --out '" + out + "' is one of the shards");
-  }
-  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, false);
+  const std::vector<std::string> shards = vm["shards"].as<std::vector<std::string>>();
+  // Everything is checked (every shard, every part) before --out is claimed, let alone replaced.
+  const experiment::MergePlan plan = experiment::plan_merge(cfg, shards);
+  std::vector<std::string> inputs = input_paths(cfg);
+  inputs.insert(inputs.end(), shards.begin(), shards.end());
+  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, {"merge", inputs, true, false});
   const std::string started = io::now_utc();
-  const int n = experiment::merge_shards(cfg, out, vm["shards"].as<std::vector<std::string>>());
-  io::write_text(out + "/manifest.json", manifest(cfg, command_line(argc, argv), argv_list(argc, argv), started, nullptr, "", ThreadCount{}));
+  io::PendingFiles files;
+  const int n = experiment::apply_merge(cfg, plan, dir->out(), files, interrupt_flag());
+  files.write(dir->out() + "/manifest.json",
+              manifest(cfg, command_line(argc, argv), argv_list(argc, argv), started, nullptr, "", ThreadCount{}));
+  files.commit();
+  dir->commit();  // the commit point: the old contents or these, never a mixture
   const int total = int(cfg.conditions.size()) * cfg.experiments;
-  std::cerr << "merge: " << n << "/" << total << " items complete, wrote " << out << "\n";
-  dir->commit();
+  std::cerr << "merge: " << n << "/" << total << " items complete, wrote " << dir->path() << "\n";
   return n == total ? 0 : 4;
 }
 

@@ -173,7 +173,7 @@ po::options_description trace_options() {
       ("trajectory", po::value<std::string>(), "trajectory CSV (t,x,y,theta,reward)")
       ("out", po::value<std::string>(), "output directory")
       ("weights", po::value<std::string>(), "initial weights CSV, 72 rows x 100 columns (default: drawn from --seed)")
-      ("seed", po::value<unsigned long long>()->default_value(1), "seed of the initial weights and of any decision sampling")
+      ("seed", po::value<std::string>()->default_value("1"), "seed of the initial weights and of any decision sampling")
       ("sample-dt", po::value<double>()->default_value(0.01), "sampling interval of the recordings (s)")
       ("snapshot-at", po::value<std::string>(), "comma-separated times for weights_t<t>.csv / elig_t<t>.csv")
       ("max-output-gb", po::value<double>()->default_value(4.0), "refuse to write more than this many GB of recordings")
@@ -292,7 +292,7 @@ std::string trace_manifest(const TraceManifest& r, const sim::TraceResult& res, 
       .raw("config", io::params_json(r.rc.params))
       .raw("run", run.dump())
       .strings("files", files);
-  return m.dump() + "\n";
+  return io::seal(m.dump());
 }
 
 }  // namespace
@@ -313,7 +313,7 @@ int cmd_trace(int argc, char** argv) {
   const std::string traj_path = vm["trajectory"].as<std::string>();
   const std::vector<sim::TrajectoryRow> rows = io::read_trajectory(traj_path);
   const model::Network net(rc.params);
-  const std::uint64_t seed = vm["seed"].as<unsigned long long>();
+  const std::uint64_t seed = seed_option(vm);
   const std::string weights_source = vm.count("weights") ? vm["weights"].as<std::string>() : "seed";
   const std::vector<double> W0 = vm.count("weights") ? io::read_weights(weights_source) : sim::random_weights(net, seed);
   sim::TraceSpec spec;
@@ -328,8 +328,11 @@ int cmd_trace(int argc, char** argv) {
   inputs.str("weights", weights_source);
   if (weights_source != "seed") inputs.str("weights_sha256", io::file_sha256(weights_source, "--weights"));
   add_model_input_digests(vm, inputs);
-  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, false);
-  const std::string out = dir->path();
+  std::vector<std::string> input_files = model_input_paths(vm);
+  input_files.push_back(traj_path);
+  if (weights_source != "seed") input_files.push_back(weights_source);
+  const std::unique_ptr<io::OutputDir> dir = claim_output(vm, {"trace", input_files, true, false});
+  const std::string out = dir->out();  // the staging directory, swapped in by commit()
 
   // ---- run
   spec.stop = &interrupt_flag();
@@ -351,10 +354,9 @@ int cmd_trace(int argc, char** argv) {
     sinks.h5->commit();
   }
   io::write_text(out + "/manifest.json", manifest);
-  throw_if_interrupted();  // (a signal during the writing)
-  dir->commit();
+  dir->commit();  // the commit point: a signal before it leaves the directory as it was
   std::cerr << "trace: " << rows.size() << " rows, " << simulated << " s simulated in " << wall << " s ("
-            << (wall > 0 ? simulated / wall : 0) << "x real time, " << res.integrator << "), wrote " << out << "\n";
+            << (wall > 0 ? simulated / wall : 0) << "x real time, " << res.integrator << "), wrote " << dir->path() << "\n";
   return 0;
 }
 

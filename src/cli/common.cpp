@@ -11,7 +11,7 @@
 #include <iostream>
 
 #include "common/errors.hpp"
-#include "experiment/runner.hpp"
+#include "common/interrupt.hpp"
 #include "io/integrity.hpp"
 
 namespace revreplay::cli {
@@ -57,9 +57,18 @@ std::string data_file(const std::string& relative) {
 }
 
 void add_threads_option(po::options_description& desc) {
+  // (The default is not computed here: a bad SLURM_CPUS_PER_TASK must not block an explicit --threads.)
   desc.add_options()("threads", po::value<int>(),
-                     ("worker threads (default: the CPUs this process may use, capped by SLURM_CPUS_PER_TASK; "
-                      "here " + std::to_string(default_threads().n) + ")").c_str());
+                     "worker threads (default: the CPUs this process may use, capped by SLURM_CPUS_PER_TASK)");
+}
+
+std::uint64_t seed_option(const po::variables_map& vm) {
+  const std::string text = vm["seed"].as<std::string>();
+  std::uint64_t v = 0;
+  const auto [p, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (text.empty() || ec != std::errc() || p != text.data() + text.size() || v > std::uint64_t(INT64_MAX))
+    throw InputError("--seed '" + io::shown(text) + "' must be a whole number in [0, 9223372036854775807]");
+  return v;
 }
 
 ThreadCount threads_option(const po::variables_map& vm) {
@@ -90,19 +99,27 @@ io::ResolvedConfig resolve_model(const po::variables_map& vm) {
       overrides.push_back(std::string(s.key) + "=" + v);
       sources.push_back("--" + std::string(s.option) + " '" + io::shown(v) + "'");
     }
-  // One key set twice on the command line would silently keep the last: refuse.
-  for (std::size_t i = 0; i < overrides.size(); ++i)
-    for (std::size_t j = 0; j < i; ++j) {
-      const std::string a = io::trim_copy(overrides[i].substr(0, overrides[i].find('=')));
-      const std::string b = io::trim_copy(overrides[j].substr(0, overrides[j].find('=')));
-      if (a == b) throw InputError(sources[j] + " and " + sources[i] + " both set '" + io::shown(a) + "'; give it once");
-    }
-  io::ResolvedConfig rc = io::resolve(vm["preset"].as<std::string>(), {}, false);
-  if (vm.count("config")) {
+  // One key given twice - in two --config files, a file and the command line, or twice on the
+  // command line - would silently keep the last: refuse. (The preset is the base they override.)
+  std::vector<std::pair<std::string, std::string>> given;  // key, where
+  std::vector<std::pair<std::string, std::string>> files;  // path, text
+  if (vm.count("config"))
     for (const auto& path : vm["config"].as<std::vector<std::string>>()) {
-      io::apply_ini(rc.params, io::read_file(path, "--config file"), path);
-      rc.overrides.emplace_back("config", path);
+      files.emplace_back(path, io::read_file(path, "--config file"));
+      for (const io::IniEntry& e : io::parse_ini(files.back().second, path))
+        given.emplace_back(e.key, path + ":" + std::to_string(e.line));
     }
+  for (std::size_t i = 0; i < overrides.size(); ++i)
+    given.emplace_back(io::trim_copy(overrides[i].substr(0, overrides[i].find('='))), sources[i]);
+  for (std::size_t i = 0; i < given.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (given[i].first == given[j].first)
+        throw InputError(given[j].second + " and " + given[i].second + " both set '" + io::shown(given[i].first) +
+                         "'; give it once");
+  io::ResolvedConfig rc = io::resolve(vm["preset"].as<std::string>(), {}, false);
+  for (const auto& [path, text] : files) {
+    io::apply_ini(rc.params, text, path);
+    rc.overrides.emplace_back("config", path);
   }
   for (const auto& o : overrides) {
     io::apply_override(rc.params, o, "override '" + o + "'");
@@ -113,16 +130,36 @@ io::ResolvedConfig resolve_model(const po::variables_map& vm) {
   return rc;
 }
 
+namespace {
+std::vector<std::string> g_normalised;  // the command as parsed (one command per process)
+}
+
 bool parse(int argc, char** argv, const po::options_description& desc, po::variables_map& vm, const char* usage,
            const po::positional_options_description* pos) {
   po::options_description all(desc);
   all.add_options()("help,h", "show this help");
   try {
     po::command_line_parser parser(argc, argv);
-    parser.options(all);
+    // Options are spelt out: Boost would take `--forc` for `--force` (and rerun repeats argv).
+    parser.options(all).style(po::command_line_style::default_style & ~po::command_line_style::allow_guessing);
     if (pos) parser.positional(*pos);
-    po::store(parser.run(), vm);
+    const po::parsed_options parsed = parser.run();
+    po::store(parsed, vm);
     po::notify(vm);
+    // The normalised command: every option by its full name, `--name=value` (a value that starts
+    // with '-' stays a value), in the order given; positional arguments last.
+    std::vector<std::string> norm{"revreplay", argc > 0 ? argv[0] : ""}, positional;
+    for (const po::option& o : parsed.options) {
+      if (o.string_key == "help") continue;
+      if (o.position_key >= 0) {
+        positional.insert(positional.end(), o.value.begin(), o.value.end());
+        continue;
+      }
+      if (o.value.empty()) norm.push_back("--" + o.string_key);
+      for (const std::string& v : o.value) norm.push_back("--" + o.string_key + "=" + v);
+    }
+    norm.insert(norm.end(), positional.begin(), positional.end());
+    g_normalised = norm;
   } catch (const po::error& e) {
     throw InputError(std::string(e.what()) + " (see --help)");
   }
@@ -132,6 +169,8 @@ bool parse(int argc, char** argv, const po::options_description& desc, po::varia
   }
   return true;
 }
+
+const std::vector<std::string>& normalised_argv() { return g_normalised; }
 
 std::string command_line(int argc, char** argv) {
   std::string s = "revreplay";
@@ -144,24 +183,20 @@ void add_output_options(po::options_description& desc, bool resumable) {
   if (resumable) desc.add_options()("resume", "continue the run in --out (its finished parts are checked and kept)");
 }
 
-std::unique_ptr<io::OutputDir> claim_output(const po::variables_map& vm, bool resumable) {
+std::unique_ptr<io::OutputDir> claim_output(const po::variables_map& vm, io::OutputClaim claim) {
   if (!vm.count("out")) throw InputError("--out is required (see --help)");
-  const bool resume = resumable && vm.count("resume");
+  const bool resume = claim.resumable && vm.count("resume");
   const bool force = vm.count("force") > 0;
   if (resume && force) throw InputError("--resume and --force exclude each other (keep the run, or replace it)");
   const io::OutputDir::Mode mode = resume ? io::OutputDir::Mode::resume
                                           : (force ? io::OutputDir::Mode::force : io::OutputDir::Mode::fresh);
-  return std::make_unique<io::OutputDir>(vm["out"].as<std::string>(), mode);
+  interrupt::throw_if_set();  // a signal during the checks: nothing was changed
+  return std::make_unique<io::OutputDir>(vm["out"].as<std::string>(), mode, std::move(claim));
 }
 
-const std::atomic<bool>& interrupt_flag() {
-  static const std::atomic<bool>& flag = experiment::install_interrupt_handler();
-  return flag;
-}
+const std::atomic<bool>& interrupt_flag() { return interrupt::flag(); }
 
-void throw_if_interrupted() {
-  if (interrupt_flag().load()) throw Interrupted(experiment::interrupt_signal() ? experiment::interrupt_signal() : SIGINT);
-}
+void throw_if_interrupted() { interrupt::throw_if_set(); }
 
 void add_model_input_digests(const po::variables_map& vm, io::Json& inputs) {
   const std::string preset = vm["preset"].as<std::string>();
@@ -172,6 +207,15 @@ void add_model_input_digests(const po::variables_map& vm, io::Json& inputs) {
     for (const auto& f : files) sums.push_back(io::file_sha256(f, "--config file"));
     inputs.strings("config", files).strings("config_sha256", sums);
   }
+}
+
+std::vector<std::string> model_input_paths(const po::variables_map& vm) {
+  std::vector<std::string> out;
+  const std::string preset = vm["preset"].as<std::string>();
+  if (io::embedded_preset(preset).empty()) out.push_back(preset);
+  if (vm.count("config"))
+    for (const auto& f : vm["config"].as<std::vector<std::string>>()) out.push_back(f);
+  return out;
 }
 
 std::vector<double> parse_number_list(const std::string& text, const std::string& option,
@@ -206,6 +250,7 @@ io::Json manifest_head(const std::string& command, int argc, char** argv, const 
       .str("command", command)
       .str("command_line", command_line(argc, argv))
       .strings("argv", argv_list(argc, argv))
+      .strings("normalised_argv", normalised_argv())
       .str("cwd", current_dir());
   if (!started.empty()) m.str("started_at", started);
   m.raw("build", io::build_info_json());

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <boost/program_options.hpp>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,7 @@
 #include "io/config.hpp"
 #include "io/integrity.hpp"
 #include "io/manifest.hpp"
+#include "io/output_dir.hpp"
 
 namespace revreplay::cli {
 
@@ -36,10 +38,16 @@ bool parse(int argc, char** argv, const po::options_description& desc, po::varia
 // (what `revreplay rerun` repeats).
 std::string command_line(int argc, char** argv);
 std::vector<std::string> argv_list(int argc, char** argv);
+// The command as parse() read it: "revreplay", the subcommand, every option by its full name as
+// `--name=value` (or `--flag`), positional arguments last. What `rerun` executes.
+const std::vector<std::string>& normalised_argv();
 std::string current_dir();
 // The head of every command's manifest: tool, command, how it was called, where, when (omitted
 // when `started` is empty) and which build.
 io::Json manifest_head(const std::string& command, int argc, char** argv, const std::string& started = "");
+// --seed (a string option, default "1"): a whole number in [0, 2^63 - 1], refused otherwise (no
+// wrap-around of "-1", no sign, spaces or exponent): InputError naming the option.
+std::uint64_t seed_option(const po::variables_map& vm);
 // Adds --threads N (default: common/threads.hpp default_threads()).
 void add_threads_option(po::options_description& desc);
 // --threads, range-checked ([1, 1024]); `source` is "--threads" when given.
@@ -50,16 +58,20 @@ ThreadCount threads_option(const po::variables_map& vm);
 std::string data_file(const std::string& relative);
 // Adds --force (and, if `resumable`, --resume) to desc.
 void add_output_options(po::options_description& desc, bool resumable);
-// Claims --out: created if absent, locked against a second process, refused if not empty unless
-// --resume (when allowed) or --force (which replaces it). Call commit() when the outputs are done.
-std::unique_ptr<io::OutputDir> claim_output(const po::variables_map& vm, bool resumable);
-// SIGINT/SIGTERM set a flag that long loops poll (experiment::install_interrupt_handler);
+// Claims --out for `claim` (io/output_dir.hpp): created if absent, locked against a second process,
+// refused if not empty unless --resume (claim.resumable) or --force (a revreplay output, replaced).
+// Call it after every other input is checked; call commit() when the outputs are done.
+std::unique_ptr<io::OutputDir> claim_output(const po::variables_map& vm, io::OutputClaim claim);
+// SIGINT/SIGTERM/SIGHUP set a flag that long loops poll (common/interrupt.hpp, installed by main);
 // throws Interrupted if it is set.
 const std::atomic<bool>& interrupt_flag();
 void throw_if_interrupted();
 // The SHA-256 of every input file named by the model options (a preset path, --config files):
 // key -> "path", key + "_sha256" -> digest, for the manifest.
 void add_model_input_digests(const po::variables_map& vm, io::Json& inputs);
+// The input files named by the model options (a preset path, --config files): refused inside a
+// directory that --force replaces.
+std::vector<std::string> model_input_paths(const po::variables_map& vm);
 std::vector<double> parse_number_list(const std::string& text, const std::string& option,
                                       std::vector<std::string>* tokens = nullptr);
 
@@ -70,6 +82,7 @@ struct RerunManifest {
   std::vector<std::string> argv;
   std::string cwd;
   std::vector<std::pair<std::string, std::string>> inputs;  // path, sha256
+  std::string version, git_revision;                        // the build that wrote it
 };
 RerunManifest parse_rerun_manifest(const std::string& text, const std::string& where);
 

@@ -9,6 +9,7 @@
 
 #include "cli/common.hpp"
 #include "common/errors.hpp"
+#include "common/interrupt.hpp"
 #include "version.hpp"
 
 namespace {
@@ -38,6 +39,8 @@ int usage(std::ostream& os) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // From the first instruction: a signal at any moment is handled (SIGPIPE is ignored).
+  revreplay::interrupt::install();
   if (argc < 2) return usage(std::cerr);
   const std::string name = argv[1];
   if (name == "--help" || name == "-h" || name == "help") {
@@ -51,7 +54,13 @@ int main(int argc, char** argv) {
   for (const auto& c : kCommands) {
     if (name != c.name) continue;
     try {
-      return c.run(argc - 1, argv + 1);
+      const int rc = c.run(argc - 1, argv + 1);
+      // A signal that came before the command's commit point is reported, whatever it returned.
+      if (rc == 0 && revreplay::interrupt::flag().load() && !revreplay::interrupt::committed()) {
+        std::cerr << "revreplay " << name << ": interrupted (signal " << revreplay::interrupt::signal_number() << ")\n";
+        return revreplay::interrupt::exit_code();
+      }
+      return rc;
     } catch (const revreplay::InputError& e) {
       std::cerr << "revreplay " << name << ": error: " << e.what() << "\n";
       return 2;

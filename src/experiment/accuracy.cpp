@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "common/errors.hpp"
+#include "common/interrupt.hpp"
 #include "io/config.hpp"
 #include "io/csv.hpp"
 #include "model/network.hpp"
@@ -280,7 +281,7 @@ struct Study {
     row.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - c0).count();
     row.steps = tr.stats.steps;
     row.rhs_evals = tr.stats.rhs_evals;
-    if (tr.interrupted) throw Interrupted(SIGINT);
+    if (tr.interrupted) throw interrupt::interrupted();
     for (std::size_t k = 0; k < times.size(); ++k)
       if (!cap.got[k]) throw NumericalError("accuracy: no sample at t = " + std::to_string(times[k]));
     return cap.at;

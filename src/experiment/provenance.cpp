@@ -5,6 +5,7 @@
 
 #include "common/errors.hpp"
 #include "io/config.hpp"
+#include "io/csv.hpp"
 #include "io/integrity.hpp"
 #include "io/manifest.hpp"
 #include "version.hpp"
@@ -17,7 +18,7 @@ constexpr const char* kFormat = "revreplay-provenance-1";
 }
 
 Provenance make_provenance(const model::Params& p, std::uint64_t seed, int trials, std::uint64_t condition,
-                           std::uint64_t shared_condition) {
+                           std::uint64_t shared_condition, const Recording& rec) {
   Provenance v;
   v.items.emplace_back("revreplay.version", kVersion);
   v.items.emplace_back("revreplay.git_revision", kGitRevision);
@@ -25,6 +26,15 @@ Provenance make_provenance(const model::Params& p, std::uint64_t seed, int trial
   v.items.emplace_back("run.trials", std::to_string(trials));
   v.items.emplace_back("run.condition_stream", std::to_string(condition));
   v.items.emplace_back("run.shared_stream", std::to_string(shared_condition));
+  v.items.emplace_back("run.record_trajectory", rec.trajectory ? "true" : "false");
+  v.items.emplace_back("run.record_weights", rec.weights ? "true" : "false");
+  v.items.emplace_back("run.record_activity", rec.activity ? "true" : "false");
+  if (rec.activity) {
+    std::string dt;
+    io::append_number(dt, rec.activity_dt);
+    v.items.emplace_back("run.activity_dt", dt);
+    v.items.emplace_back("run.activity_format", rec.activity_format);
+  }
   for (const auto& s : model::param_table()) v.items.emplace_back(s.key, model::format_value(s, p));
   std::string text;
   for (const auto& [k, val] : v.items) text += k + "=" + val + "\n";

@@ -20,10 +20,19 @@ struct Provenance {
   std::string digest;                                      // SHA-256 of "key=value\n" lines
 };
 
+// What a run records besides its trials: part of the configuration, since a resume must not mix
+// recorded and unrecorded experiments, and since recording changes CVODE's event location (and so
+// its results, within tolerance: docs/cli.md).
+struct Recording {
+  bool trajectory = false, weights = false, activity = false;
+  double activity_dt = 0;      // when activity
+  std::string activity_format;  // "csv" | "hdf5", when activity
+};
+
 // The configuration of one condition's experiments (`condition` and `shared_condition` are the
 // random-stream ids of sim::ExperimentSpec).
 Provenance make_provenance(const model::Params& p, std::uint64_t seed, int trials, std::uint64_t condition,
-                           std::uint64_t shared_condition);
+                           std::uint64_t shared_condition, const Recording& recording = {});
 
 // "" if equal; otherwise "key = A there, B now" for the first differing key (and how many more).
 std::string first_difference(const Provenance& there, const Provenance& now);

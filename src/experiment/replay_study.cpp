@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "common/errors.hpp"
+#include "common/interrupt.hpp"
 #include "experiment/runner.hpp"
 #include "io/csv.hpp"
 #include "model/network.hpp"
@@ -136,7 +137,7 @@ std::string num(double v) {
 }
 
 void throw_if_stopped(const ReplayStudySpec& spec) {
-  if (spec.stop && spec.stop->load()) throw Interrupted(interrupt_signal() ? interrupt_signal() : SIGINT);
+  if (spec.stop && spec.stop->load()) throw interrupt::interrupted();
 }
 
 void append(std::vector<ReplayEvent>& to, const std::vector<ReplayEvent>& ev) { to.insert(to.end(), ev.begin(), ev.end()); }

@@ -16,6 +16,7 @@
 #include <mutex>
 #include <optional>
 #include <sstream>
+#include <system_error>
 #include <thread>
 
 #include "common/errors.hpp"
@@ -30,15 +31,6 @@ namespace revreplay::experiment {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::atomic<bool> g_stop{false};
-std::atomic<int> g_signal{0};
-
-extern "C" void on_signal(int sig) {
-  if (g_stop.load()) std::_Exit(128 + sig);  // a second signal: leave now
-  g_signal.store(sig);
-  g_stop.store(true);
-}
 
 std::string part_name(int k) {
   char b[32];
@@ -91,23 +83,33 @@ std::vector<std::string> split_csv(const std::string& line) {
 
 }  // namespace
 
+// Relative slack for the time checks on a part's rows (the times are computed, not counted).
+constexpr double kTimeTolerance = 1e-9;
+
 std::string part_provenance_line(const std::string& digest) { return "# revreplay part config_sha256=" + digest; }
 
 // Parses a part file back into trial records (resume, assemble, merge), checking everything.
 bool read_part(const std::string& path, int experiment, int trials, const std::string& digest,
-               std::vector<sim::TrialRecord>& out) {
+               std::vector<sim::TrialRecord>& out, double timeout) {
   std::error_code ec;
-  if (!fs::exists(path, ec)) return false;
+  const fs::file_status st = fs::symlink_status(path, ec);
+  if (ec || !fs::exists(st)) return false;
+  // A pipe would block the read forever, a link could point anywhere: parts are plain files.
+  if (!fs::is_regular_file(st))
+    throw InputError("part '" + path + "' is not a regular file (a link, a pipe or a device): not written by revreplay");
   std::ifstream f(path, std::ios::binary);
   if (!f) throw InputError("part '" + path + "' cannot be opened");
   std::stringstream ss;
   ss << f.rdbuf();
-  parse_part(ss.str(), path, experiment, trials, digest, out);
+  parse_part(ss.str(), path, experiment, trials, digest, out, timeout);
   return true;
 }
 
 void parse_part(const std::string& text, const std::string& path, int experiment, int trials, const std::string& digest,
-                std::vector<sim::TrialRecord>& out) {
+                std::vector<sim::TrialRecord>& out, double timeout) {
+  if (text.find('\r') != std::string::npos)
+    throw InputError(path + ": has Windows (CRLF) line ends: the file was changed after revreplay wrote it (an editor, a "
+                     "file transfer or git's autocrlf); nothing was changed");
   std::istringstream f(text);
   std::string line;
   int n = 1;
@@ -144,6 +146,20 @@ void parse_part(const std::string& text, const std::string& path, int experiment
     t.replays = r.whole(7);
     t.robot_time = r.real(8);
     t.pinned_s = r.real(9);
+    // The ranges every trial row has (a row that passes the syntax can still be impossible).
+    auto range = [&](std::size_t k, bool ok, const std::string& what) {
+      if (!ok) throw InputError(r.at(k) + ": value '" + io::shown(v[k]) + "' " + what);
+    };
+    range(2, t.time_to_goal >= 0 && t.time_to_goal <= timeout * (1 + kTimeTolerance),
+          "is not a time to goal in [0, trial.timeout = " + num(timeout) + "] s");
+    range(2, !t.timed_out || !std::isfinite(timeout) || std::fabs(t.time_to_goal - timeout) <= kTimeTolerance * timeout,
+          "is not the time-out of a timed-out trial (" + num(timeout) + " s)");
+    range(4, t.wall_hits >= 0, "is not a count (>= 0)");
+    range(5, t.random_walk_fraction >= 0 && t.random_walk_fraction <= 1, "is not a fraction in [0, 1]");
+    range(6, t.mean_action_magnitude >= 0, "is not a magnitude (>= 0)");
+    range(7, t.replays >= 0, "is not a count (>= 0)");
+    range(8, t.robot_time >= 0, "is not a time (>= 0)");
+    range(9, t.pinned_s >= 0, "is not a time (>= 0)");
     if (t.experiment != experiment)
       throw InputError(r.at(0) + ": experiment " + std::to_string(t.experiment) + " in the part of experiment " +
                        std::to_string(experiment));
@@ -160,7 +176,15 @@ void parse_part(const std::string& text, const std::string& path, int experiment
 }
 
 Provenance run_provenance(const RunSpec& spec) {
-  return make_provenance(spec.params, spec.seed, spec.trials, spec.condition, spec.condition);
+  Recording rec;
+  rec.trajectory = spec.record_trajectory;
+  rec.weights = spec.record_weights;
+  rec.activity = spec.record_activity;
+  if (rec.activity) {
+    rec.activity_dt = spec.activity_dt;
+    rec.activity_format = spec.activity_format == ActivityFormat::hdf5 ? "hdf5" : "csv";
+  }
+  return make_provenance(spec.params, spec.seed, spec.trials, spec.condition, spec.condition, rec);
 }
 
 void remove_stale(const std::string& dir, const std::vector<bool>& done) {
@@ -387,17 +411,6 @@ std::string trial_line(const sim::TrialRecord& r) {
          num(r.mean_action_magnitude) + "," + std::to_string(r.replays) + "," + num(r.robot_time) + "," + num(r.pinned_s);
 }
 
-std::atomic<bool>& install_interrupt_handler() {
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  return g_stop;
-}
-
-int interrupt_signal() { return g_signal.load(); }
-
 ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::atomic<bool>& stop, bool quiet,
                        const std::string& label) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -458,7 +471,17 @@ ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::a
   };
   const int nthreads = std::max(1, std::min<int>(threads, int(items.size())));
   std::vector<std::thread> pool;
-  for (int i = 0; i < nthreads; ++i) pool.emplace_back(worker);
+  try {
+    for (int i = 0; i < nthreads; ++i) pool.emplace_back(worker);
+  } catch (const std::system_error& e) {
+    // (A memory or process limit.) The workers already started are stopped and joined: a
+    // std::thread destroyed while joinable would abort the process with the lock held.
+    fatal_stop.store(true);
+    cv.notify_all();
+    for (auto& th : pool) th.join();
+    throw std::runtime_error("cannot start worker thread " + std::to_string(pool.size() + 1) + " of " +
+                             std::to_string(nthreads) + " (" + e.what() + "); fewer --threads, or a higher memory limit");
+  }
 
   long total_trials = 0;
   for (const Item& it : items) total_trials += it.spec.trials;
@@ -496,7 +519,7 @@ RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop) {
   const std::string digest = prov.digest;
   if (spec.resume) check_provenance(spec.out, {{"run", prov}}, "--resume");
   for (int k = 0; k < n; ++k) {
-    if (spec.resume && read_part(part_path(spec.out, k), k, spec.trials, digest, out.trials[std::size_t(k)])) {
+    if (spec.resume && read_part(part_path(spec.out, k), k, spec.trials, digest, out.trials[std::size_t(k)], spec.params.timeout)) {
       out.done[std::size_t(k)] = true;
       ++out.completed;
       ++out.resumed;
@@ -539,16 +562,16 @@ RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop) {
   return out;
 }
 
-void write_trials(const std::string& dir, const RunOutcome& o) {
+void write_trials(io::PendingFiles& files, const std::string& dir, const RunOutcome& o) {
   std::string text = trials_header() + "\n";
   for (std::size_t k = 0; k < o.trials.size(); ++k)
     if (o.done[k])
       for (const auto& t : o.trials[k]) text += trial_line(t) + "\n";
-  write_atomic(dir + "/trials.csv", text);
+  files.write(dir + "/trials.csv", text);
   if (!o.failures.empty()) {
     std::string f = "experiment,message\n";
     for (const auto& e : o.failures) f += std::to_string(e.experiment) + "," + io::Json::quote(e.message) + "\n";
-    write_atomic(dir + "/failures.csv", f);
+    files.write(dir + "/failures.csv", f);
   }
 }
 

@@ -14,10 +14,12 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "experiment/provenance.hpp"
+#include "io/manifest.hpp"
 #include "model/params.hpp"
 #include "sim/closed_loop.hpp"
 
@@ -90,12 +92,15 @@ std::string part_path(const std::string& dir, int experiment);
 // returns the centres as x, y pairs.
 std::vector<double> write_activity_cells(const std::string& dir, const model::Params& p);
 // Reads a finished part: false if absent; InputError (naming file, line, column) if it is not a
-// complete, well-formed part of experiment `experiment` made by the configuration `digest`.
+// complete, well-formed part of experiment `experiment` made by the configuration `digest`, or if
+// a row is out of range (negative counts or times, a fraction outside [0, 1], a time to goal
+// beyond the configuration's `timeout`, a timed-out trial whose time is not the time-out), or if
+// it is not a regular file (a pipe would block).
 bool read_part(const std::string& path, int experiment, int trials, const std::string& digest,
-               std::vector<sim::TrialRecord>& out);
+               std::vector<sim::TrialRecord>& out, double timeout = std::numeric_limits<double>::infinity());
 // The same checks on a part's text (`path` for messages).
 void parse_part(const std::string& text, const std::string& path, int experiment, int trials, const std::string& digest,
-                std::vector<sim::TrialRecord>& out);
+                std::vector<sim::TrialRecord>& out, double timeout = std::numeric_limits<double>::infinity());
 std::string part_provenance_line(const std::string& digest);
 // The provenance of a run's experiments.
 Provenance run_provenance(const RunSpec& spec);
@@ -110,11 +115,7 @@ std::string trial_line(const sim::TrialRecord& r);
 // Runs the experiments, writing parts as they finish. `stop` is the interrupt flag.
 RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop);
 
-// Writes DIR/trials.csv from the finished experiments (in order) and DIR/failures.csv.
-void write_trials(const std::string& dir, const RunOutcome& o);
-
-// Installs SIGINT/SIGTERM handlers that set the returned flag (the second signal exits).
-std::atomic<bool>& install_interrupt_handler();
-int interrupt_signal();  // the signal received (0 if none)
+// DIR/trials.csv from the finished experiments (in order) and DIR/failures.csv, into `files`.
+void write_trials(io::PendingFiles& files, const std::string& dir, const RunOutcome& o);
 
 }  // namespace revreplay::experiment

@@ -9,31 +9,60 @@
 #include <sstream>
 
 #include "common/errors.hpp"
+#include "common/interrupt.hpp"
 #include "experiment/runner.hpp"
 #include "io/config.hpp"
 #include "io/csv.hpp"
 #include "io/integrity.hpp"
 #include "io/manifest.hpp"
+#include "sim/preflight.hpp"
 
 namespace revreplay::experiment {
 namespace fs = std::filesystem;
 
 namespace {
 
-std::vector<std::string> split_list(const std::string& v) {
+// A comma-separated list, entries trimmed; an empty entry (a trailing or doubled comma) is an
+// error naming `where`, not silently dropped.
+std::vector<std::string> split_list(const std::string& v, const std::string& where) {
   std::vector<std::string> out;
   std::string cur;
   for (char c : v + ",") {
     if (c == ',') {
-      const auto b = cur.find_first_not_of(" \t");
-      const auto e = cur.find_last_not_of(" \t");
-      if (b != std::string::npos) out.push_back(cur.substr(b, e - b + 1));
+      out.push_back(io::trim_copy(cur));
       cur.clear();
     } else {
       cur += c;
     }
   }
+  for (std::size_t i = 0; i < out.size(); ++i)
+    if (out[i].empty())
+      throw InputError(where + ": entry " + std::to_string(i + 1) + " of '" + io::shown(v) +
+                       "' is empty (a trailing or doubled comma?)");
   return out;
+}
+
+// One path component from a condition's name: no '/', '\\' or control characters (each becomes
+// '_'), not hidden, not '.' or '..', at most 255 bytes; so every condition directory is a child
+// of --out and nothing else.
+std::string path_component(const std::string& name, const std::string& where) {
+  std::string out;
+  for (char c : name) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    out += (c == '/' || c == '\\' || u < 0x20 || u == 0x7F) ? '_' : c;
+  }
+  if (!out.empty() && out[0] == '.') out[0] = '_';
+  if (out.empty()) throw InputError(where + ": a condition has an empty name");
+  if (out.size() > 255)
+    throw InputError(where + ": condition '" + io::shown(out) + "' makes a directory name of " + std::to_string(out.size()) +
+                     " bytes (at most 255); name it with a [condition.NAME] section");
+  return out;
+}
+
+// The name a preset gives its conditions: a built-in preset's name, a file's stem.
+std::string preset_stem(const std::string& preset) {
+  if (!io::embedded_preset(preset).empty()) return preset;
+  return fs::path(preset).stem().string();
 }
 
 int to_int(const io::IniEntry& e, const std::string& where, int lo, int hi) {
@@ -76,7 +105,13 @@ void read_sweep_key(const io::IniEntry& e, const std::string& path, SweepConfig&
   const std::string at = path + ":" + std::to_string(e.line);
   const std::string k = e.key.substr(6);
   if (k == "name") cfg.name = e.value;
-  else if (k == "presets") sec.presets = split_list(e.value);
+  else if (k == "presets") {
+    sec.presets = split_list(e.value, at + ": key 'sweep.presets'");
+    for (std::size_t i = 0; i < sec.presets.size(); ++i)
+      for (std::size_t j = 0; j < i; ++j)
+        if (sec.presets[i] == sec.presets[j])
+          throw InputError(at + ": key 'sweep.presets' lists '" + io::shown(sec.presets[i]) + "' twice");
+  }
   else if (k == "experiments") cfg.experiments = to_int(e, path, 1, 10000000);
   else if (k == "trials") cfg.trials = to_int(e, path, 1, 100000);
   else if (k == "seed") cfg.seed = std::uint64_t(to_int(e, path, 0, 2147483647));
@@ -127,8 +162,13 @@ void refuse_double_settings(const Sections& sec, const std::string& path, const 
           throw InputError(path + ":" + std::to_string(e.line) + ": key '" + e.key + "' is set in [condition." + name +
                            "] and in [grid] (line " + std::to_string(g.line) + ")");
   }
-  for (const auto& o : overrides) {
+  for (std::size_t i = 0; i < overrides.size(); ++i) {
+    const std::string& o = overrides[i];
     const std::string key = io::trim_copy(o.substr(0, o.find('=')));
+    for (std::size_t j = 0; j < i; ++j)
+      if (io::trim_copy(overrides[j].substr(0, overrides[j].find('='))) == key)
+        throw InputError("--set '" + io::shown(overrides[j]) + "' and --set '" + io::shown(o) + "' both set '" +
+                         io::shown(key) + "'; give it once");
     for (const io::IniEntry& g : sec.grid)
       if (g.key == key)
         throw InputError("--set '" + io::shown(o) + "': " + path + ":" + std::to_string(g.line) + " sweeps '" + key +
@@ -141,17 +181,34 @@ void refuse_double_settings(const Sections& sec, const std::string& path, const 
   }
 }
 
+// A grid list that names one value twice (by meaning: 0.04 and 0.040, true and on) would run one
+// condition twice under two names.
+void refuse_repeated_values(const std::string& key, const std::vector<std::string>& values, const std::string& at) {
+  const model::ParamSpec* spec = model::find_param(key);
+  if (!spec) throw InputError(at + ": unknown key '" + io::shown(key) + "' (see `revreplay params`)");
+  std::vector<double> seen;
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const double v = model::parse_value(*spec, values[i], at);
+    for (std::size_t j = 0; j < seen.size(); ++j)
+      if (seen[j] == v)
+        throw InputError(at + ": grid key '" + key + "' lists one value twice ('" + io::shown(values[j]) + "', entry " +
+                         std::to_string(j + 1) + ", and '" + io::shown(values[i]) + "', entry " + std::to_string(i + 1) + ")");
+    seen.push_back(v);
+  }
+}
+
 // The grid's cartesian product (first key varies slowest), then the explicit conditions; one
 // unnamed "base" condition when there are neither.
 void combinations(const Sections& sec, const std::string& path, std::vector<Settings>& combos, std::vector<std::string>& names) {
   double n = double(sec.presets.size());
-  for (const io::IniEntry& g : sec.grid) n *= double(std::max<std::size_t>(1, split_list(g.value).size()));
+  for (const io::IniEntry& g : sec.grid) n *= double(split_list(g.value, path + ":" + std::to_string(g.line)).size());
   if (n > 100000) throw InputError(path + ": the grid has " + std::to_string(long(n)) + " conditions (at most 100000)");
   if (!sec.grid.empty()) {
     combos = {{}};
     for (const io::IniEntry& g : sec.grid) {
-      const std::vector<std::string> values = split_list(g.value);
-      if (values.empty()) throw InputError(path + ":" + std::to_string(g.line) + ": grid key '" + g.key + "' has no values");
+      const std::string at = path + ":" + std::to_string(g.line);
+      const std::vector<std::string> values = split_list(g.value, at + ": grid key '" + g.key + "'");
+      refuse_repeated_values(g.key, values, at);
       std::vector<Settings> next;
       for (const auto& c : combos)
         for (const auto& v : values) {
@@ -197,6 +254,7 @@ model::Params condition_params(const Sections& sec, const std::string& path, con
   }
   try {
     model::validate(rc.params);
+    sim::preflight(rc.params);
   } catch (const InputError& e) {
     throw InputError(path + ": condition '" + cond_name + "': " + e.what());
   }
@@ -234,7 +292,7 @@ SweepConfig parse_sweep(const std::string& text, const std::string& path, const 
     for (std::size_t c = 0; c < combos.size(); ++c) {
       Condition cond;
       cond.preset = preset;
-      cond.name = preset + "__" + combo_names[c];
+      cond.name = path_component(preset_stem(preset) + "__" + combo_names[c], path);
       if (!names.insert(cond.name).second) throw InputError(path + ": condition '" + cond.name + "' appears twice");
       cond.params = condition_params(sec, path, overrides, preset, combos[c], combo_names[c], cond.name);
       cond.settings = combos[c];
@@ -279,7 +337,7 @@ SweepOutcome run_sweep(const SweepConfig& cfg, const std::string& out, int threa
       std::vector<sim::TrialRecord> tmp;
       std::vector<bool>& done = done_by_dir[dir];
       done.resize(std::size_t(cfg.experiments), false);
-      if (resume && read_part(part_path(dir, k), k, cfg.trials, provs.at(cond.name).digest, tmp)) {
+      if (resume && read_part(part_path(dir, k), k, cfg.trials, provs.at(cond.name).digest, tmp, cond.params.timeout)) {
         ++o.done;
         ++o.resumed;
         done[std::size_t(k)] = true;
@@ -325,7 +383,7 @@ std::map<std::string, Provenance> sweep_provenance(const SweepConfig& cfg) {
   return out;
 }
 
-int assemble(const SweepConfig& cfg, const std::string& out) {
+int assemble(const SweepConfig& cfg, const std::string& out, io::PendingFiles& files) {
   int complete = 0;
   const std::map<std::string, Provenance> provs = sweep_provenance(cfg);
   std::string all = "condition,preset";
@@ -359,7 +417,7 @@ int assemble(const SweepConfig& cfg, const std::string& out) {
     int stuck = 0;
     for (int k = 0; k < cfg.experiments; ++k) {
       std::vector<sim::TrialRecord> rec;
-      if (!read_part(part_path(dir, k), k, cfg.trials, provs.at(c.name).digest, rec)) continue;
+      if (!read_part(part_path(dir, k), k, cfg.trials, provs.at(c.name).digest, rec, c.params.timeout)) continue;
       ++complete;
       std::vector<double> t;
       int late_timeouts = 0;
@@ -375,7 +433,7 @@ int assemble(const SweepConfig& cfg, const std::string& out) {
     }
     if (!times.empty()) {
       fs::create_directories(dir);
-      io::write_text(dir + "/trials.csv", trials);
+      files.write(dir + "/trials.csv", trials);
       // Per-experiment mean of the last trials; per-trial s.d. across experiments.
       std::vector<double> last;
       double sd_sum = 0, first = 0;
@@ -401,16 +459,16 @@ int assemble(const SweepConfig& cfg, const std::string& out) {
                  fmt(sd_sum / last_n) + "," + std::to_string(stuck) + "," + fmt(first) + "\n";
     }
   }
-  io::write_text(out + "/trials_all.csv", all);
-  io::write_text(out + "/summary.csv", summary);
+  files.write(out + "/trials_all.csv", all);
+  files.write(out + "/summary.csv", summary);
   return complete;
 }
 
-int merge_shards(const SweepConfig& cfg, const std::string& out, const std::vector<std::string>& shards) {
+MergePlan plan_merge(const SweepConfig& cfg, const std::vector<std::string>& shards) {
   const std::map<std::string, Provenance> provs = sweep_provenance(cfg);
   // Every shard is checked, every part read, before anything is copied.
-  std::vector<std::pair<fs::path, fs::path>> copies;  // (source, destination)
-  std::map<fs::path, fs::path> by_dest;
+  MergePlan plan;
+  std::map<std::string, fs::path> by_dest;  // destination (relative) -> source
   for (const std::string& s : shards) {
     std::error_code ec;
     if (!fs::is_directory(s, ec)) throw InputError("merge: shard directory '" + io::shown(s, 200) + "' does not exist");
@@ -425,13 +483,17 @@ int merge_shards(const SweepConfig& cfg, const std::string& out, const std::vect
       if (!fs::is_directory(src, ec)) continue;
       for (int k = 0; k < cfg.experiments; ++k) {
         std::vector<sim::TrialRecord> rec;
-        read_part(part_path(src.string(), k), k, cfg.trials, provs.at(c.name).digest, rec);
+        read_part(part_path(src.string(), k), k, cfg.trials, provs.at(c.name).digest, rec, c.params.timeout);
       }
       for (const auto& entry : fs::recursive_directory_iterator(src)) {
-        if (!entry.is_regular_file() || entry.path().extension() == ".tmp") continue;
+        const fs::file_status st = entry.symlink_status();
+        if (fs::is_directory(st) || entry.path().extension() == ".tmp") continue;
+        if (!fs::is_regular_file(st))
+          throw InputError("merge: '" + io::shown(entry.path().string(), 200) +
+                           "' is not a regular file (a link, a pipe or a device); nothing was written");
         const fs::path rel = fs::relative(entry.path(), src);
         if (rel == "trials.csv") continue;
-        const fs::path dst = fs::path(out) / c.name / rel;
+        const std::string dst = (fs::path(c.name) / rel).string();
         const auto seen = by_dest.find(dst);
         if (seen != by_dest.end()) {
           if (io::file_sha256(seen->second.string()) != io::file_sha256(entry.path().string()))
@@ -440,18 +502,26 @@ int merge_shards(const SweepConfig& cfg, const std::string& out, const std::vect
           continue;
         }
         by_dest[dst] = entry.path();
-        copies.emplace_back(entry.path(), dst);
+        plan.copies.emplace_back(entry.path().string(), dst);
       }
     }
   }
-  write_provenance(out, provs);
-  for (const auto& [src, dst] : copies) {
+  return plan;
+}
+
+int apply_merge(const SweepConfig& cfg, const MergePlan& plan, const std::string& out, io::PendingFiles& files,
+                const std::atomic<bool>& stop) {
+  write_provenance(out, sweep_provenance(cfg));
+  for (const auto& [src, rel] : plan.copies) {
+    if (stop.load()) throw interrupt::interrupted();
+    const fs::path dst = fs::path(out) / rel;
     fs::create_directories(dst.parent_path());
     const std::string tmp = dst.string() + ".tmp";
     fs::copy_file(src, tmp, fs::copy_options::overwrite_existing);
     fs::rename(tmp, dst);
   }
-  return assemble(cfg, out);
+  if (stop.load()) throw interrupt::interrupted();
+  return assemble(cfg, out, files);
 }
 
 }  // namespace revreplay::experiment

@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "experiment/provenance.hpp"
+#include "io/manifest.hpp"
 #include "model/params.hpp"
 
 namespace revreplay::experiment {
@@ -74,12 +75,21 @@ SweepOutcome run_sweep(const SweepConfig& cfg, const std::string& out, int threa
 std::map<std::string, Provenance> sweep_provenance(const SweepConfig& cfg);
 
 // Assembles DIR/<condition>/trials.csv, DIR/trials_all.csv and DIR/summary.csv from the parts
-// present; returns the number of (condition, experiment) items complete.
-int assemble(const SweepConfig& cfg, const std::string& out);
+// present, into `files` (renamed into place by its commit()); returns the number of (condition,
+// experiment) items complete.
+int assemble(const SweepConfig& cfg, const std::string& out, io::PendingFiles& files);
 
-// Checks every shard (a sweep directory of this configuration, not in use) and reads every part
-// in it before anything is written; then copies them into out (identical parts may repeat;
-// different ones are an error) and assembles. InputError on any mismatch or corrupt part.
-int merge_shards(const SweepConfig& cfg, const std::string& out, const std::vector<std::string>& shards);
+// A merge, checked: every shard (a sweep directory of this configuration, not in use) and every
+// part in it read, before anything is written; the files to copy (identical items may repeat in
+// two shards, different ones are an error). InputError on any mismatch, corrupt part or a file
+// that is not a regular file. Writes nothing.
+struct MergePlan {
+  std::vector<std::pair<std::string, std::string>> copies;  // source path, destination relative to the output
+};
+MergePlan plan_merge(const SweepConfig& cfg, const std::vector<std::string>& shards);
+// Copies the plan's files into `out` (a staging directory: io/output_dir.hpp), writes its
+// provenance and assembles into `files`; Interrupted if `stop` is set; returns assemble()'s count.
+int apply_merge(const SweepConfig& cfg, const MergePlan& plan, const std::string& out, io::PendingFiles& files,
+                const std::atomic<bool>& stop);
 
 }  // namespace revreplay::experiment

@@ -30,6 +30,7 @@ struct Line {
 // A pre-scan with Boost's config syntax ([section], key = value, # comments) that records the
 // line of every key and rejects what Boost would reject, with the line number.
 std::vector<Line> scan(const std::string& text, const std::string& where) {
+  check_text_encoding(text, where);
   std::vector<Line> out;
   std::istringstream is(text);
   std::string raw, section;
@@ -43,7 +44,11 @@ std::vector<Line> scan(const std::string& text, const std::string& where) {
     if (s.front() == '[') {
       if (s.back() != ']' || s.size() < 3)
         throw InputError(where + ":" + std::to_string(n) + ": malformed section header '" + shown(trim(raw)) + "'");
-      section = trim(s.substr(1, s.size() - 2)) + ".";
+      const std::string inner = s.substr(1, s.size() - 2);
+      if (trim(inner) != inner || inner.find_first_of(" \t") != std::string::npos)
+        throw InputError(where + ":" + std::to_string(n) + ": section header '" + shown(trim(raw)) +
+                         "' has spaces in its name; write [" + shown(trim(inner)) + "]");
+      section = inner + ".";
       continue;
     }
     if (n == 1 && raw.rfind("\xEF\xBB\xBF", 0) == 0)

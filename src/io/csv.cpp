@@ -75,6 +75,7 @@ std::vector<double> read_weights(const std::string& path) {
 }
 
 std::vector<sim::TrajectoryRow> parse_trajectory(const std::string& text, const std::string& path) {
+  check_text_encoding(text, path);
   std::istringstream f(text);
   std::string line;
   int n = 0;
@@ -138,6 +139,7 @@ std::vector<sim::TrajectoryRow> parse_trajectory(const std::string& text, const 
 }
 
 std::vector<double> parse_weights(const std::string& text, const std::string& path) {
+  check_text_encoding(text, path);
   using model::kAction;
   using model::kPlace;
   std::istringstream f(text);

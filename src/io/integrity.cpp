@@ -6,6 +6,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -80,6 +81,18 @@ void check_input_file(const std::string& path, const std::string& what) {
 }
 
 
+void check_text_encoding(const std::string& text, const std::string& where) {
+  auto starts = [&](const char* bom, std::size_t n) { return text.size() >= n && text.compare(0, n, bom, n) == 0; };
+  if (starts("\xFF\xFE", 2) || starts("\xFE\xFF", 2))
+    throw InputError(where + ": the file is UTF-16 text (it starts with a UTF-16 byte-order mark); save it as UTF-8");
+  const std::size_t nul = text.find('\0');
+  if (nul != std::string::npos) {
+    const long line = 1 + long(std::count(text.begin(), text.begin() + long(nul), '\n'));
+    throw InputError(where + ":" + std::to_string(line) + ": the file holds a NUL byte (a binary file, or UTF-16/UTF-32 text?); "
+                     "save it as UTF-8 text");
+  }
+}
+
 bool directory_in_use(const std::string& dir) {
   const std::string lock = dir + "/" + kLockName;
   const int fd = ::open(lock.c_str(), O_RDONLY | O_CLOEXEC);
@@ -87,106 +100,6 @@ bool directory_in_use(const std::string& dir) {
   const bool busy = ::flock(fd, LOCK_SH | LOCK_NB) != 0;
   ::close(fd);
   return busy;
-}
-
-namespace {
-
-// Opens and locks DIR/.revreplay.lock; -1 if another process holds it (its pid in `who`). The
-// file is unlinked by its holder on exit, so a lock taken on a file that has meanwhile been
-// unlinked or replaced is dropped and taken again on the file now at the path.
-int take_lock(const std::string& lock, std::string& who) {
-  for (int attempt = 0; attempt < 100; ++attempt) {
-    const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (fd < 0) return -2;
-    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
-      char buf[256] = {};
-      const ssize_t got = ::pread(fd, buf, sizeof buf - 1, 0);
-      ::close(fd);
-      who = got > 0 ? std::string(buf, std::size_t(got)) : std::string("another process");
-      while (!who.empty() && (who.back() == '\n' || who.back() == ' ')) who.pop_back();
-      return -1;
-    }
-    struct stat held {}, now {};
-    if (::fstat(fd, &held) == 0 && ::stat(lock.c_str(), &now) == 0 && held.st_ino == now.st_ino && held.st_dev == now.st_dev)
-      return fd;
-    ::close(fd);
-  }
-  return -2;
-}
-
-}  // namespace
-
-OutputDir::OutputDir(const std::string& dir, Mode mode, const std::string& option) : dir_(dir) {
-  if (dir.empty()) throw InputError(option + " is required");
-  std::error_code ec;
-  const bool existed = fs::exists(dir, ec);
-  if (existed && !fs::is_directory(dir, ec))
-    throw InputError(option + " '" + shown(dir, 200) + "' exists and is not a directory");
-  if (!existed) {
-    fs::create_directories(dir, ec);
-    if (ec || !fs::is_directory(dir))
-      throw InputError(option + " '" + shown(dir, 200) + "': cannot create directory (" + ec.message() + ")");
-    created_ = true;
-  }
-  const std::string lock = dir + "/" + kLockName;
-  std::string who;
-  fd_ = take_lock(lock, who);
-  if (fd_ == -2) {
-    fd_ = -1;
-    if (created_) fs::remove(dir, ec);
-    throw InputError(option + " '" + shown(dir, 200) + "': directory is not writable (or the disk is full)");
-  }
-  if (fd_ == -1)
-    throw InputError(option + " '" + shown(dir, 200) + "' is in use by another revreplay process (" + shown(who, 120) +
-                     "); wait for it to finish or choose another directory");
-  bool has_other = false;
-  for (const auto& e : fs::directory_iterator(dir, ec))
-    if (e.path().filename() != kLockName) has_other = true;
-  if (mode == Mode::fresh && has_other) {
-    release();  // the directory is left exactly as it was
-    throw InputError(option + " '" + shown(dir, 200) +
-                     "' is not empty: give --resume to continue the run in it, --force to replace it, or another directory");
-  }
-  if (mode == Mode::force && has_other) {
-    for (const auto& e : fs::directory_iterator(dir, ec))
-      if (e.path().filename() != kLockName) fs::remove_all(e.path(), ec);
-  }
-  if (mode == Mode::resume) keep_ = true;
-  // Who holds the lock, for the message a second process gets.
-  const std::string me = "pid " + std::to_string(::getpid()) + "\n";
-  if (::ftruncate(fd_, 0) == 0) {
-    const ssize_t w = ::pwrite(fd_, me.data(), me.size(), 0);
-    (void)w;
-  }
-  // A probe that the directory takes files (a full disk shows here, before any work).
-  const std::string probe = dir + "/.revreplay_write_test";
-  std::FILE* f = std::fopen(probe.c_str(), "wb");
-  bool ok = f && std::fwrite("x", 1, 1, f) == 1;
-  if (f) ok = (std::fclose(f) == 0) && ok;
-  fs::remove(probe, ec);
-  if (!ok) {
-    release();
-    if (created_) fs::remove_all(dir, ec);
-    throw InputError(option + " '" + shown(dir, 200) + "': directory is not writable (or the disk is full)");
-  }
-}
-
-void OutputDir::release() {
-  if (fd_ < 0) return;
-  std::error_code ec;
-  fs::remove(dir_ + "/" + kLockName, ec);  // unlinked while still held (see take_lock)
-  ::close(fd_);
-  fd_ = -1;
-}
-
-OutputDir::~OutputDir() {
-  std::error_code ec;
-  const bool discard = !committed_ && !keep_;
-  if (discard)
-    for (const auto& e : fs::directory_iterator(dir_, ec))
-      if (e.path().filename() != kLockName) fs::remove_all(e.path(), ec);
-  release();
-  if (discard && created_) fs::remove(dir_, ec);
 }
 
 }  // namespace revreplay::io

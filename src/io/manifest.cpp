@@ -7,11 +7,14 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
 
+#include "common/errors.hpp"
 #include "io/csv.hpp"
+#include "io/integrity.hpp"
 #include "version.hpp"
 
 namespace revreplay::io {
@@ -136,13 +139,74 @@ std::string build_info_json() {
   return j.dump();
 }
 
-void write_text(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
+namespace {
+
+constexpr const char* kSealKey = "manifest_sha256";
+
+std::string canonical_digest(nlohmann::json j) {
+  j.erase(kSealKey);
+  return sha256_hex(j.dump());
+}
+
+}  // namespace
+
+std::string seal(const std::string& text) {
+  const nlohmann::json j = nlohmann::json::parse(text);
+  std::string body = text;
+  while (!body.empty() && (body.back() == '\n' || body.back() == ' ')) body.pop_back();
+  if (body.empty() || body.back() != '}' || !j.is_object()) throw std::logic_error("seal: not a JSON object");
+  body.pop_back();
+  return body + (j.empty() ? "" : ",") + "\"" + kSealKey + "\":\"" + canonical_digest(j) + "\"}\n";
+}
+
+void check_seal(const std::string& text, const std::string& where) {
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (!j.is_object()) throw InputError(where + ": not a JSON object (not a revreplay manifest)");
+  const auto it = j.find(kSealKey);
+  if (it == j.end() || !it->is_string())
+    throw InputError(where + ": no \"" + std::string(kSealKey) +
+                     "\" (written by revreplay before 0.5, whose manifests cannot be checked and whose argv may hold "
+                     "abbreviated options); run the recorded command yourself");
+  const std::string now = canonical_digest(j);
+  if (it->get<std::string>() != now)
+    throw InputError(where + ": the manifest has been changed since it was written (manifest_sha256 " +
+                     shown(it->get<std::string>().substr(0, 16)) + "... recorded, " + now.substr(0, 16) + "... now); nothing was run");
+}
+
+namespace {
+
+void write_tmp(const std::string& tmp, const std::string& text) {
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) throw std::runtime_error("cannot write '" + tmp + "'");
   const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  if (std::fclose(f) != 0 || !ok) throw std::runtime_error("write to '" + tmp + "' failed");
+  if (std::fclose(f) != 0 || !ok) {
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    throw std::runtime_error("write to '" + tmp + "' failed (disk full?)");
+  }
+}
+
+}  // namespace
+
+void write_text(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  write_tmp(tmp, text);
   std::filesystem::rename(tmp, path);
+}
+
+PendingFiles::~PendingFiles() {
+  std::error_code ec;
+  for (const auto& p : paths_) std::filesystem::remove(p + ".tmp", ec);
+}
+
+void PendingFiles::write(const std::string& path, const std::string& text) {
+  write_tmp(path + ".tmp", text);
+  paths_.push_back(path);
+}
+
+void PendingFiles::commit() {
+  for (const auto& p : paths_) std::filesystem::rename(p + ".tmp", p);
+  paths_.clear();
 }
 
 }  // namespace revreplay::io

@@ -36,7 +36,29 @@ std::string stats_json(const integrate::Stats& s);
 std::string now_utc();
 std::string build_info_json();
 
+// A manifest's text with its own digest added as the last key, "manifest_sha256": the SHA-256 of
+// the manifest without that key, in canonical form (keys sorted, no spaces; nlohmann-json). rerun
+// refuses a manifest whose digest does not match (check_seal: InputError naming `where`).
+std::string seal(const std::string& manifest_json);
+void check_seal(const std::string& manifest_json, const std::string& where);
+
 // Write atomically (tmp + rename).
 void write_text(const std::string& path, const std::string& text);
+
+// Files that belong together (a run's trials.csv and manifest.json): each is written now as
+// `path.tmp`, and commit() renames them all into place (after the commit point,
+// common/interrupt.hpp); without commit() the destructor removes the .tmp files.
+class PendingFiles {
+ public:
+  PendingFiles() = default;
+  PendingFiles(const PendingFiles&) = delete;
+  PendingFiles& operator=(const PendingFiles&) = delete;
+  ~PendingFiles();
+  void write(const std::string& path, const std::string& text);
+  void commit();
+
+ private:
+  std::vector<std::string> paths_;
+};
 
 }  // namespace revreplay::io

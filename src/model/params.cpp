@@ -19,6 +19,8 @@ namespace revreplay::model {
 namespace {
 
 constexpr double kInf = 1e300;
+// At most this many fixed steps in one trial's time-out (validate()): ~20 min of one core.
+constexpr double kMaxStepsPerTrial = 1e9;
 
 template <class T>
 ParamSpec real(T Params::*m, std::string key, double def, std::string unit, double lo, double hi,
@@ -281,6 +283,22 @@ void validate(const Params& p) {
     fail("protocol.decision_clock = robot applies to the published loop only (numerics.integrator = euler, numerics.euler_scheme = published); the continuous protocol has one clock");
   if (!published_loop && p.reward_motion != RewardMotion::stopped)
     fail("protocol.reward_motion = driving applies to the published loop only (numerics.integrator = euler, numerics.euler_scheme = published)");
+  // The fixed step against the protocol's clock: every decision and reward period gets a step,
+  // and a trial's time-out is a countable number of steps (1e-300 s would be 1e302 of them).
+  if (p.integrator == Integrator::euler) {
+    if (p.dt > p.decision_interval)
+      fail("numerics.dt (" + num(p.dt) + " s) exceeds decision.interval (" + num(p.decision_interval) +
+           " s): the Euler loop would decide less often than asked");
+    if (p.dt > p.reward_duration)
+      fail("numerics.dt (" + num(p.dt) + " s) exceeds reward.goal_duration (" + num(p.reward_duration) + " s)");
+    const double steps = p.timeout / p.dt;
+    if (!(steps <= kMaxStepsPerTrial))
+      fail("numerics.dt = " + num(p.dt) + " s gives " + num(steps) + " steps per trial time-out (trial.timeout = " +
+           num(p.timeout) + " s), more than " + num(kMaxStepsPerTrial) + "; use numerics.dt >= " +
+           num(p.timeout / kMaxStepsPerTrial));
+    if (published_loop && p.decision_clock == DecisionClock::robot && !(p.decision_interval / p.robot_time_per_iteration <= kMaxStepsPerTrial))
+      fail("decision.interval / protocol.robot_time_per_iteration is more than " + num(kMaxStepsPerTrial) + " iterations");
+  }
   if (p.body_model != BodyModel::ode && p.wall_contact != WallContact::disc)
     fail("body.wall_contact = box needs body.model = ode (the kinematic body's footprint is a disc)");
   task::kind(p).validate(p);

@@ -1,0 +1,65 @@
+#include "sim/preflight.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <memory>
+#include <string>
+
+#include "body/body.hpp"
+#include "common/errors.hpp"
+#include "sim/closed_loop.hpp"
+#include "sim/task.hpp"
+
+namespace revreplay::sim {
+namespace {
+
+// Placed poses this close to the requested one count as the same place.
+constexpr double kPlaceTolerance = 1e-9;  // m
+// Goal reachability is tested this fraction of the half width inside the square's nearest edge.
+constexpr double kGoalInset = 1e-6;
+
+std::string num(double v) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+std::string point(double x, double y) { return "(" + num(x) + ", " + num(y) + ")"; }
+
+}  // namespace
+
+void preflight(const model::Params& p) {
+  const body::BodyConfig cfg = body_config(p);
+  const char* name = p.body_model == model::BodyModel::ode ? "ode" : "kinematic";
+  std::unique_ptr<body::Body> b;
+  try {
+    b = p.body_model == model::BodyModel::ode ? body::make_ode_body(cfg) : body::make_kinematic_body(cfg);
+  } catch (const InputError& e) {
+    throw InputError(std::string("inconsistent parameters: ") + e.what());
+  }
+  const std::string arena = " in an arena of radius " + num(p.arena_radius) + " m (body.model = " + name + ")";
+  // Trial 1 starts where the parameters say, or the run is refused.
+  b->reset({p.start1_x, p.start1_y, p.start1_theta});
+  const body::Pose q = b->pose();
+  if (std::hypot(q.x - p.start1_x, q.y - p.start1_y) > kPlaceTolerance)
+    throw InputError("inconsistent parameters: start.first_x, start.first_y = " + point(p.start1_x, p.start1_y) +
+                     ": the robot cannot stand there" + arena + "; it would be placed at " + point(q.x, q.y));
+  // Every goal can be reached: the point of the goal square nearest the centre (a hair inside).
+  const Task task(p);
+  for (int trial : {1, p.goal_move_after + 1}) {
+    if (trial > 1 && !task.moved(trial)) continue;
+    const GoalRegion g = task.goal(trial);
+    const double h = g.half_width * (1 - kGoalInset);
+    const double px = std::clamp(0.0, g.x - h, g.x + h), py = std::clamp(0.0, g.y - h, g.y + h);
+    b->reset({px, py, 0.0});
+    const body::Pose r = b->pose();
+    if (!task.in_goal(trial, r.x, r.y))
+      throw InputError("inconsistent parameters: the goal square of trial " + std::to_string(trial) + " (centre " +
+                       point(g.x, g.y) + ", half width " + num(g.half_width) + ") lies where the robot cannot reach" +
+                       arena + "; move the goal (goal.x, goal.y" +
+                       std::string(trial > 1 ? ", goal.moved_x, goal.moved_y" : "") + ") inwards");
+  }
+}
+
+}  // namespace revreplay::sim
