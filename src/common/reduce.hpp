@@ -5,6 +5,8 @@
 // Eight lanes, each summing every eighth term, combined pairwise; the tail is added last.
 #pragma once
 
+#include <cfloat>
+#include <cmath>
 #include <cstddef>
 
 namespace revreplay::common {
@@ -20,6 +22,21 @@ inline double fixed_sum(I n, F f) {
   double tail = 0;
   for (I i = blocks * 8; i < n; ++i) tail += f(i);
   return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7])) + tail;
+}
+
+// The L2 norm of v_i = f(i), i in [0, n), safe from overflow and underflow: sqrt(fixed_sum of
+// the squares) - bit for bit - whenever that sum is finite and normal (every weight column in
+// practice), and otherwise the same sum on v / max|v|, times max|v| (columns of 1e200 or 1e-200
+// from a weights file, whose squares would overflow to infinity or underflow to zero).
+template <class I, class F>
+inline double safe_norm(I n, F f) {
+  const double n2 = fixed_sum(n, [&](I i) { return f(i) * f(i); });
+  if (n2 >= DBL_MIN && n2 <= DBL_MAX) return std::sqrt(n2);
+  double m = 0;
+  for (I i = 0; i < n; ++i) m = std::fmax(m, std::fabs(f(i)));
+  if (!(m > 0) || !std::isfinite(m)) return std::sqrt(n2);  // all zero, or a non-finite value: as is
+  const double inv = 1.0 / m;
+  return m * std::sqrt(fixed_sum(n, [&](I i) { return (f(i) * inv) * (f(i) * inv); }));
 }
 
 }  // namespace revreplay::common

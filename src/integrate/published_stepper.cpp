@@ -69,9 +69,9 @@ void PublishedStepper::update_column(int j, double cs) {
   }
 #pragma omp simd
   for (int i = 0; i < kAction; ++i) w[i] = std::max(w[i] + cs * Ej[i], 0.0);
-  const double n2 = common::fixed_sum(kAction, [&](int i) { return w[i] * w[i]; });
-  if (n2 > 0) {
-    const double inv = 1.0 / std::sqrt(n2);
+  const double norm = common::safe_norm(kAction, [&](int i) { return w[i]; });
+  if (norm > 0) {
+    const double inv = 1.0 / norm;
 #pragma omp simd
     for (int i = 0; i < kAction; ++i) w[i] *= inv;
   }

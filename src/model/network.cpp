@@ -4,6 +4,7 @@
 #include "common/vmath.hpp"
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <numbers>
 
@@ -208,10 +209,10 @@ void Network::normalise_weights(double* W, bool initial) const {
         if (w[i] < 0) w[i] = 0;
         n2 += w[i] * w[i];
       }
-      if (n2 > 0) {
-        const double n = std::sqrt(n2);
+      // Squares that overflow or underflow (weights of 1e200 or 1e-200 from a file): the scaled norm.
+      const double n = (n2 >= DBL_MIN && n2 <= DBL_MAX) ? std::sqrt(n2) : common::safe_norm(kAction, [&](int i) { return w[i]; });
+      if (n > 0)
         for (int i = 0; i < kAction; ++i) w[i] /= n;
-      }
     } else if (initial) {
       double s = 0;
       for (int i = 0; i < kAction; ++i) s += w[i];
@@ -414,8 +415,18 @@ void Network::weights_rhs(const double* s, double* out, const Drive& dr, const C
       }
     const double wv = ((sv[0] + sv[1]) + (sv[2] + sv[3])) + ((sv[4] + sv[5]) + (sv[6] + sv[7]));
     const double ww = ((sw[0] + sw[1]) + (sw[2] + sw[3])) + ((sw[4] + sw[5]) + (sw[6] + sw[7]));
-    if (ww > 0.0) {
-      const double c = wv / ww;
+    double c = ww > 0.0 ? wv / ww : 0.0;
+    if (!(ww >= DBL_MIN && ww <= DBL_MAX) || !std::isfinite(wv)) {
+      // Squares that overflow or underflow (a weights file of 1e200s): the same projection on w / max|w|.
+      const double m = *std::max_element(w, w + kAction);  // w >= 0 under l2_clip
+      if (m > 0.0 && std::isfinite(m)) {
+        const double inv = 1.0 / m;
+        const double sv2 = common::fixed_sum(kAction, [&](int i) { return (w[i] * inv) * dw[i]; });
+        const double sw2 = common::fixed_sum(kAction, [&](int i) { return (w[i] * inv) * (w[i] * inv); });
+        c = sw2 > 0.0 ? sv2 / sw2 * inv : 0.0;
+      }
+    }
+    if (ww > 0.0 || c != 0.0) {
 #pragma omp simd
       for (int i = 0; i < kAction; ++i) dw[i] -= c * w[i];
     }

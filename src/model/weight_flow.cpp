@@ -18,9 +18,11 @@ int flow_column_l2(double* w, const double* v, double A) {
   for (int iter = 0; iter <= kAction && A > 0.0; ++iter) {
     for (int i = 0; i < kAction; ++i) u[i] = held[i] ? 0.0 : v[i];
     const double a2 = common::fixed_sum(kAction, [&](int i) { return u[i] * u[i]; });
-    const double r2 = common::fixed_sum(kAction, [&](int i) { return w[i] * w[i]; });
-    if (!(a2 > 0.0) || !(r2 > 0.0)) return clips;
-    const double a = std::sqrt(a2), r = std::sqrt(r2);
+    if (!(a2 > 0.0)) return clips;  // no push (or one too small to square: no flow either)
+    const double a = std::sqrt(a2);
+    // The column's norm, safe from overflow (a weights file of 1e200s; bit-identical otherwise).
+    const double r = common::safe_norm(kAction, [&](int i) { return w[i]; });
+    if (!(r > 0.0)) return clips;
     for (int i = 0; i < kAction; ++i) u[i] /= a;
     const double c = common::fixed_sum(kAction, [&](int i) { return w[i] * u[i]; }) / r;
     for (int i = 0; i < kAction; ++i) n[i] = w[i] / r - c * u[i];
