@@ -67,7 +67,9 @@ def compare(binary, traj, work, label, extra):
         r = run(binary, common + ["--out", out] + fmt, work)
         if r.returncode != 0:
             sys.exit(f"{label}: revreplay trace {' '.join(fmt)} failed ({r.returncode}): {r.stderr}")
-    check(sorted(os.listdir(h5_dir)) == ["manifest.json", "trace.h5"], f"{label}: hdf5 writes {os.listdir(h5_dir)}")
+    # (.revreplay-output.json: the marker every revreplay output carries, docs/cli.md)
+    check(sorted(os.listdir(h5_dir)) == [".revreplay-output.json", "manifest.json", "trace.h5"],
+          f"{label}: hdf5 writes {os.listdir(h5_dir)}")
 
     with h5py.File(os.path.join(h5_dir, "trace.h5"), "r") as f:
         names = set()

@@ -31,16 +31,7 @@ namespace {
 
 const std::string kFast = " --body kinematic --integrator euler --quiet";
 
-void write(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
-
-// Runs the CLI; expects `code` and `message` in stderr, and the directory `dir` unchanged.
-void expect_refused(const std::string& args, int code, const std::string& message, const std::string& dir) {
-  const auto before = tree(dir);
-  std::string err;
-  EXPECT_EQ(test::run_cli(args, &err), code) << args << "\n" << err;
-  EXPECT_NE(err.find(message), std::string::npos) << args << "\nexpected: " << message << "\ngot: " << err;
-  EXPECT_EQ(tree(dir), before) << args << ": the directory changed";
-}
+using test::expect_refused;
 
 // Sets REVREPLAY_TEST_SIGNAL_AT for the scope: the binary raises SIGINT at that event.
 struct SignalAt {
@@ -89,14 +80,14 @@ TEST(Provenance, ResumeWithAnotherConfigurationIsRefusedNamingTheKey) {
   // A part whose digest line was edited is refused by name, too.
   std::string part = slurp(out + "/parts/exp_00001.csv");
   part.replace(part.find('=') + 1, 4, "0000");
-  write(out + "/parts/exp_00001.csv", part);
+  test::write_file(out + "/parts/exp_00001.csv", part);
   expect_refused(base + " --resume", 2, "exp_00001.csv: made by another configuration", out);
 }
 
 TEST(Provenance, SweepResumeAndMergeRefuseOtherSweeps) {
   test::TempDir tmp;
   const std::string cfg = tmp.str("s.ini");
-  write(cfg, "[sweep]\nexperiments = 2\ntrials = 2\nseed = 3\n[set]\nbody.model = kinematic\nnumerics.integrator = euler\n"
+  test::write_file(cfg, "[sweep]\nexperiments = 2\ntrials = 2\nseed = 3\n[set]\nbody.model = kinematic\nnumerics.integrator = euler\n"
              "[grid]\nreplay.enabled = true, false\n");
   const std::string base = "sweep --quiet --config " + cfg;
   ASSERT_EQ(test::run_cli(base + " --out " + tmp.str("a")), 0);
@@ -106,7 +97,7 @@ TEST(Provenance, SweepResumeAndMergeRefuseOtherSweeps) {
   EXPECT_EQ(test::run_cli(base + " --resume --out " + tmp.str("new")), 0);
   EXPECT_EQ(slurp(tmp.str("new/trials_all.csv")), slurp(tmp.str("a/trials_all.csv")));
   // An edited grid: another set of conditions in the same directory.
-  write(tmp.str("s2.ini"), "[sweep]\nexperiments = 2\ntrials = 2\nseed = 3\n[set]\nbody.model = kinematic\n"
+  test::write_file(tmp.str("s2.ini"), "[sweep]\nexperiments = 2\ntrials = 2\nseed = 3\n[set]\nbody.model = kinematic\n"
                            "numerics.integrator = euler\n[grid]\nreplay.enabled = true\n");
   expect_refused("sweep --quiet --config " + tmp.str("s2.ini") + " --resume --out " + tmp.str("a"), 2,
                  "holds condition 'reference__replay.enabled=false', which this sweep does not have", tmp.str("a"));
@@ -134,14 +125,19 @@ TEST(Ownership, ANonEmptyOutIsRefusedUnlessForced) {
   test::TempDir tmp;
   const std::string out = tmp.str("o");
   fs::create_directories(out);
-  write(out + "/notes.txt", "mine\n");
+  test::write_file(out + "/notes.txt", "mine\n");
   const std::string traj = test::source("validation/trajectories/straight_goal.csv");
   for (const std::string& cmd : std::vector<std::string>{"run --experiments 1 --trials 1" + kFast, "trace --trajectory " + traj,
                                  "replay-analysis --runs 0 --tau-es 1 --psi-maxes 4 --lengths 0.5"})
     expect_refused(cmd + " --out " + out, 2, "is not empty", out);
-  // --force replaces it wholesale.
+  // --force does not replace a directory revreplay did not write (issue 21: it used to delete
+  // notes.txt), and replaces one it did.
+  expect_refused("run --experiments 1 --trials 1" + kFast + " --force --out " + out, 2, "is not a revreplay output", out);
+  EXPECT_EQ(slurp(out + "/notes.txt"), "mine\n");
+  fs::remove(out + "/notes.txt");
+  ASSERT_EQ(test::run_cli("run --experiments 2 --trials 1" + kFast + " --out " + out), 0);
   ASSERT_EQ(test::run_cli("run --experiments 1 --trials 1" + kFast + " --force --out " + out), 0);
-  EXPECT_FALSE(fs::exists(out + "/notes.txt"));
+  EXPECT_FALSE(fs::exists(out + "/parts/exp_00001.csv"));  // the replaced run's files are gone
   EXPECT_TRUE(fs::exists(out + "/trials.csv"));
   EXPECT_FALSE(fs::exists(out + "/.revreplay.lock"));  // the lock goes with the process
   // A run again into it: refused, and nothing of the first run is touched.
@@ -251,7 +247,7 @@ TEST(Interrupt, ASignalDuringATraceLeavesNoFiles) {
     traj += std::to_string(t) + "," + std::to_string(0.6 * std::cos(0.05 * t)) + "," + std::to_string(0.6 * std::sin(0.05 * t)) +
             "," + std::to_string(0.05 * t + 1.5708) + ",0\n";
   }
-  write(tmp.str("long.csv"), traj);
+  test::write_file(tmp.str("long.csv"), traj);
   for (int sig : {SIGINT, SIGTERM}) {
     const std::string out = tmp.str("t" + std::to_string(sig));
     const pid_t pid = test::spawn(test::split("trace --trajectory " + tmp.str("long.csv") + " --rtol 1e-10 --atol 1e-12 --out " + out));
@@ -259,7 +255,8 @@ TEST(Interrupt, ASignalDuringATraceLeavesNoFiles) {
     bool writing = false;
     for (int k = 0; k < 20000 && !writing; ++k) {
       std::error_code ec;
-      if (fs::exists(out + "/rates.csv.tmp", ec) && fs::file_size(out + "/rates.csv.tmp", ec) > 0) writing = true;
+      const std::string staged = out + "/.revreplay-staging/rates.csv.tmp";  // (io/output_dir.hpp)
+      if (fs::exists(staged, ec) && fs::file_size(staged, ec) > 0) writing = true;
       else std::this_thread::sleep_for(std::chrono::milliseconds(1));
     }
     ASSERT_TRUE(writing);
@@ -307,7 +304,7 @@ class Inputs : public ::testing::TestWithParam<BadInput> {};
 TEST_P(Inputs, ExitTwoWithAPreciseMessageAndWriteNothing) {
   test::TempDir tmp;
   const BadInput& c = GetParam();
-  if (!c.file.empty()) write(tmp.str("in.ini"), c.file);
+  if (!c.file.empty()) test::write_file(tmp.str("in.ini"), c.file);
   fs::create_directories(tmp.str("adir"));
   std::string args = c.args;
   for (std::size_t p; (p = args.find("DIR")) != std::string::npos;) args.replace(p, 3, tmp.str());
@@ -358,7 +355,7 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(Inputs, AGapInTheTrajectoryIsSizedBeforeAnythingIsWritten) {
   test::TempDir tmp;
   // 2 x 10^6 samples of ~16 kB at the default 10 ms: ~30 GB, over the 4 GB default.
-  write(tmp.str("gap.csv"), "t,x,y,theta,reward\n0,0,0,0,0\n20000,0.1,0,0,0\n");
+  test::write_file(tmp.str("gap.csv"), "t,x,y,theta,reward\n0,0,0,0,0\n20000,0.1,0,0,0\n");
   expect_refused("trace --trajectory " + tmp.str("gap.csv") + " --out " + tmp.str("o"), 2, "raise --sample-dt to at least",
                  tmp.str());
   // As the message says: a coarser sampling fits.
@@ -405,21 +402,21 @@ TEST(Readable, ACorruptPartNamesFileLineAndColumn) {
       {"header", header, "exp_00001.csv:2: header"},
   };
   for (const Case& c : cases) {
-    write(part, c.text);
+    test::write_file(part, c.text);
     expect_refused(base + " --resume", 2, c.message, out);
   }
-  write(part, good);
+  test::write_file(part, good);
   EXPECT_EQ(test::run_cli(base + " --resume"), 0);
 }
 
 TEST(Readable, InvisibleCharactersAndLongValuesAreShown) {
   test::TempDir tmp;
-  write(tmp.str("bom.ini"), "\xEF\xBB\xBF[sweep]\nexperiments = 2\ntrials = 2\n");
+  test::write_file(tmp.str("bom.ini"), "\xEF\xBB\xBF[sweep]\nexperiments = 2\ntrials = 2\n");
   expect_refused("sweep --config " + tmp.str("bom.ini") + " --out " + tmp.str("o"), 2, "bom.ini:1: the file starts with a byte-order mark ('\\uFEFF[sweep]')",
                  tmp.str());
-  write(tmp.str("tab.ini"), kSweepHead + "[set]\nreplay.enabled = tr\tue\n");
+  test::write_file(tmp.str("tab.ini"), kSweepHead + "[set]\nreplay.enabled = tr\tue\n");
   expect_refused("sweep --config " + tmp.str("tab.ini") + " --out " + tmp.str("o"), 2, "value 'tr\\tue' is not one of", tmp.str());
-  write(tmp.str("nbsp.ini"), kSweepHead + "[set]\nlearn.eta = 0.1\xC2\xA0\n");
+  test::write_file(tmp.str("nbsp.ini"), kSweepHead + "[set]\nlearn.eta = 0.1\xC2\xA0\n");
   expect_refused("sweep --config " + tmp.str("nbsp.ini") + " --out " + tmp.str("o"), 2, "value '0.1\\u00A0'", tmp.str());
   expect_refused("run --experiments 1 --trials 1 --set learn.eta=" + std::string(500, '7') + " --out " + tmp.str("o"), 2,
                  "... (500 bytes)", tmp.str());
@@ -430,8 +427,8 @@ TEST(Readable, InvisibleCharactersAndLongValuesAreShown) {
 
 TEST(Rerun, ChangedInputsAndSelfCallingManifestsAreRefused) {
   test::TempDir tmp;
-  write(tmp.str("p.ini"), "[learn]\neta = 0.05\n");
-  write(tmp.str("c.ini"), "[learn]\ntau_e = 0.5\n");
+  test::write_file(tmp.str("p.ini"), "[learn]\neta = 0.05\n");
+  test::write_file(tmp.str("c.ini"), "[learn]\ntau_e = 0.5\n");
   ASSERT_EQ(test::run_cli("run --experiments 1 --trials 1" + kFast + " --preset " + tmp.str("p.ini") + " --config " +
                           tmp.str("c.ini") + " --out " + tmp.str("a")),
             0);
@@ -441,22 +438,22 @@ TEST(Rerun, ChangedInputsAndSelfCallingManifestsAreRefused) {
   ASSERT_EQ(test::run_cli("rerun --manifest " + tmp.str("a/manifest.json") + " --out " + tmp.str("b")), 0);
   EXPECT_EQ(slurp(tmp.str("a/trials.csv")), slurp(tmp.str("b/trials.csv")));
   // A changed preset or config file: refused before anything runs.
-  write(tmp.str("c.ini"), "[learn]\ntau_e = 0.6\n");
+  test::write_file(tmp.str("c.ini"), "[learn]\ntau_e = 0.6\n");
   expect_refused("rerun --manifest " + tmp.str("a/manifest.json") + " --out " + tmp.str("c"), 2, "c.ini' has changed since the run",
                  tmp.str());
-  write(tmp.str("c.ini"), "[learn]\ntau_e = 0.5\n");
-  write(tmp.str("p.ini"), "[learn]\neta = 0.06\n");
+  test::write_file(tmp.str("c.ini"), "[learn]\ntau_e = 0.5\n");
+  test::write_file(tmp.str("p.ini"), "[learn]\neta = 0.06\n");
   expect_refused("rerun --manifest " + tmp.str("a/manifest.json") + " --out " + tmp.str("c"), 2, "p.ini' has changed since the run",
                  tmp.str());
-  write(tmp.str("p.ini"), "[learn]\neta = 0.05\n");
+  test::write_file(tmp.str("p.ini"), "[learn]\neta = 0.05\n");
   // A manifest that names rerun itself, one that is not JSON, and one without argv.
-  write(tmp.str("self.json"), "{\"argv\": [\"revreplay\", \"rerun\", \"--manifest\", \"" + tmp.str("self.json") + "\"]}");
+  test::write_file(tmp.str("self.json"), "{\"argv\": [\"revreplay\", \"rerun\", \"--manifest\", \"" + tmp.str("self.json") + "\"]}");
   expect_refused("rerun --manifest " + tmp.str("self.json") + " --out " + tmp.str("c"), 2, "names 'rerun'", tmp.str());
-  write(tmp.str("bad.json"), "{\"argv\": [\"revreplay\", \"run\"");
+  test::write_file(tmp.str("bad.json"), "{\"argv\": [\"revreplay\", \"run\"");
   expect_refused("rerun --manifest " + tmp.str("bad.json") + " --out " + tmp.str("c"), 2, "not valid JSON", tmp.str());
-  write(tmp.str("big.json"), "{\"argv\": [\"revreplay\", \"run\"], \"seed\": 1e400}");  // found by fuzz_manifest
+  test::write_file(tmp.str("big.json"), "{\"argv\": [\"revreplay\", \"run\"], \"seed\": 1e400}");  // found by fuzz_manifest
   expect_refused("rerun --manifest " + tmp.str("big.json") + " --out " + tmp.str("c"), 2, "not valid JSON", tmp.str());
-  write(tmp.str("none.json"), "{\"tool\": \"revreplay\"}");
+  test::write_file(tmp.str("none.json"), "{\"tool\": \"revreplay\"}");
   expect_refused("rerun --manifest " + tmp.str("none.json") + " --out " + tmp.str("c"), 2, "no \"argv\"", tmp.str());
   // The rerun's own --out is owned like any other.
   expect_refused("rerun --manifest " + tmp.str("a/manifest.json") + " --out " + tmp.str("b"), 2, "is not empty", tmp.str());

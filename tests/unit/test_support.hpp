@@ -3,6 +3,7 @@
 #pragma once
 
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -149,6 +150,20 @@ inline std::map<std::string, std::string> tree(const std::string& dir) {
     out[rel + (e.is_directory() ? "/" : "")] = e.is_directory() ? "" : slurp(e.path().string());
   }
   return out;
+}
+
+inline void write_file(const std::string& path, const std::string& text) {
+  std::ofstream(path, std::ios::binary) << text;
+}
+
+// Runs the CLI; expects `code` and `message` in stderr, and the directory `dir` unchanged (its
+// file list and bytes).
+inline void expect_refused(const std::string& args, int code, const std::string& message, const std::string& dir) {
+  const auto before = tree(dir);
+  std::string err;
+  EXPECT_EQ(run_cli(args, &err), code) << args << "\n" << err;
+  EXPECT_NE(err.find(message), std::string::npos) << args << "\nexpected: " << message << "\ngot: " << err;
+  EXPECT_EQ(tree(dir), before) << args << ": the directory changed";
 }
 
 }  // namespace revreplay::test
