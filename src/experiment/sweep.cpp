@@ -239,7 +239,7 @@ void combinations(const Sections& sec, const std::string& path, std::vector<Sett
 // preset -> [set] -> --set -> the condition's own settings; validated, errors naming the condition.
 model::Params condition_params(const Sections& sec, const std::string& path, const std::vector<std::string>& overrides,
                                const std::string& preset, const Settings& combo, const std::string& combo_name,
-                               const std::string& cond_name) {
+                               const std::string& cond_name, std::set<std::string>& preflighted) {
   io::ResolvedConfig rc = io::resolve(preset, {}, false);
   for (const auto& e : sec.sets) io::apply_override(rc.params, e.key + "=" + e.value, path + ":" + std::to_string(e.line));
   for (const auto& o : overrides) io::apply_override(rc.params, o, "--set '" + o + "'");
@@ -254,7 +254,7 @@ model::Params condition_params(const Sections& sec, const std::string& path, con
   }
   try {
     model::validate(rc.params);
-    sim::preflight(rc.params);
+    if (preflighted.insert(sim::preflight_key(rc.params)).second) sim::preflight(rc.params);
   } catch (const InputError& e) {
     throw InputError(path + ": condition '" + cond_name + "': " + e.what());
   }
@@ -287,14 +287,14 @@ SweepConfig parse_sweep(const std::string& text, const std::string& path, const 
   std::vector<Settings> combos;
   std::vector<std::string> combo_names;
   combinations(sec, path, combos, combo_names);
-  std::set<std::string> names;
+  std::set<std::string> names, preflighted;
   for (const std::string& preset : sec.presets) {
     for (std::size_t c = 0; c < combos.size(); ++c) {
       Condition cond;
       cond.preset = preset;
       cond.name = path_component(preset_stem(preset) + "__" + combo_names[c], path);
       if (!names.insert(cond.name).second) throw InputError(path + ": condition '" + cond.name + "' appears twice");
-      cond.params = condition_params(sec, path, overrides, preset, combos[c], combo_names[c], cond.name);
+      cond.params = condition_params(sec, path, overrides, preset, combos[c], combo_names[c], cond.name, preflighted);
       cond.settings = combos[c];
       cfg.conditions.push_back(cond);
     }

@@ -240,6 +240,15 @@ struct H5File::Impl {
 };
 
 H5File::H5File(const std::string& path) : impl_(std::make_unique<Impl>()) {
+  // HDF5 1.10's H5Fclose can fail on a full disk and still free the file, which then crashes
+  // the library's exit handler (HDFGroup/hdf5 HDFFV-11052, fixed in 1.14): the library is not
+  // torn down at exit. This must precede every other HDF5 call; if something in this process
+  // has started the library already, it changes nothing.
+  static const bool no_atexit = [] {
+    const std::lock_guard<std::mutex> guard(library_mutex());
+    return H5dont_atexit() >= 0;
+  }();
+  (void)no_atexit;
   impl_->path = path;
   impl_->tmp = path + ".tmp";
   const Lock lock;

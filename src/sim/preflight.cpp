@@ -62,4 +62,20 @@ void preflight(const model::Params& p) {
   }
 }
 
+std::string preflight_key(const model::Params& p) {
+  const body::BodyConfig c = body_config(p);
+  std::string key = std::to_string(int(p.body_model));
+  for (long v : {long(p.task_kind), long(p.goal_move_after), long(c.box_contact)}) {
+    key += ',';
+    key += std::to_string(v);
+  }
+  for (double v : {c.arena_radius, c.mass, c.wheel_track, c.wheel_diameter, c.max_wheel_speed, c.sonar_offset, c.sonar_max,
+                   c.physics_dt, p.start1_x, p.start1_y, p.start1_theta, p.goal_x, p.goal_y, p.goal_half_width,
+                   p.goal_moved_x, p.goal_moved_y}) {
+    key += ',';
+    key += num(v);
+  }
+  return key;
+}
+
 }  // namespace revreplay::sim

@@ -5,10 +5,15 @@
 // trial's goal square can be reached by the body. InputError naming the keys otherwise.
 #pragma once
 
+#include <string>
+
 #include "model/params.hpp"
 
 namespace revreplay::sim {
 
 void preflight(const model::Params& p);
+// What preflight() depends on, as text: two parameter sets with the same key pass or fail it
+// alike (a sweep checks each distinct body, start and goal once, not every condition).
+std::string preflight_key(const model::Params& p);
 
 }  // namespace revreplay::sim
