@@ -204,7 +204,7 @@ std::vector<std::string> snapshot_times(const po::variables_map& vm, const std::
 void check_output_size(const po::variables_map& vm, const model::Params& p, const std::vector<sim::TrajectoryRow>& rows,
                        double sample_dt, bool hdf5) {
   const double span = rows.back().t - rows.front().t;
-  const bool published = p.integrator == model::Integrator::euler && p.euler_scheme == model::EulerScheme::published;
+  const bool published = model::published_loop(p);
   double samples = std::floor(span / sample_dt) + 1;
   if (published) samples = std::min(samples, double(rows.size()));
   const double per_row = (6.0 * model::kPlace + 2.0 * model::kAction + 1.0) * (hdf5 ? 8.0 : 21.0);

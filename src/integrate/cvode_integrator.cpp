@@ -167,7 +167,6 @@ class Cvode final : public Integrator {
     check(SUNContext_Create(nullptr, &ctx_), "SUNContext_Create");
     shared_.cap = std::max(sys.capacity(), n_);
     shared_.n = n_;
-    shared_.norm_n = double(n_);
     y_ = new_resizable_vector(ctx_, &shared_);
     if (!y_) throw NumericalError("cannot allocate the CVODE state vector");
     yout_ = N_VClone(y_);
@@ -198,7 +197,6 @@ class Cvode final : public Integrator {
     n_ = sys_.size();
     if (n_ > shared_.cap) throw NumericalError("CVODE: state larger than the system's capacity");
     shared_.n = n_;
-    shared_.norm_n = sys_.norm_size();
     std::copy(y0, y0 + n_, vector_data(y_));
     std::copy(y0, y0 + n_, vector_data(yout_));
     t_ = t0;

@@ -128,9 +128,9 @@ REVREPLAY_HOT sunrealtype wsqrsum_mask(N_Vector x, N_Vector w, N_Vector id) {
   });
 }
 
-sunrealtype wrms_norm(N_Vector x, N_Vector w) { return std::sqrt(wsqrsum(x, w) / C(x)->shared->norm_n); }
+sunrealtype wrms_norm(N_Vector x, N_Vector w) { return std::sqrt(wsqrsum(x, w) / double(C(x)->shared->n)); }
 sunrealtype wrms_norm_mask(N_Vector x, N_Vector w, N_Vector id) {
-  return std::sqrt(wsqrsum_mask(x, w, id) / C(x)->shared->norm_n);
+  return std::sqrt(wsqrsum_mask(x, w, id) / double(C(x)->shared->n));
 }
 sunrealtype wl2_norm(N_Vector x, N_Vector w) { return std::sqrt(wsqrsum(x, w)); }
 

@@ -20,7 +20,6 @@ namespace revreplay::integrate {
 struct SharedLength {
   sunindextype n = 0;    // current length
   sunindextype cap = 0;  // allocated length of every vector
-  double norm_n = 1;     // divisor of the weighted RMS norm (the length, unless told otherwise)
 };
 
 // A new vector of `shared->cap` values (zeroed) whose length is shared->n. `shared` must outlive

@@ -20,9 +20,6 @@ class System {
   // The largest size() the system will ever have (an active set grows and shrinks between
   // restarts; the integrator allocates this much once).
   virtual int capacity() const { return size(); }
-  // Divisor of the weighted RMS norm of the local error: size() unless the system counts
-  // components held outside the integrator (in closed form, with zero error).
-  virtual double norm_size() const { return double(size()); }
   // dy/dt at (t, y). May throw; the integrator stops and rethrows.
   virtual void rhs(double t, const double* y, double* ydot) = 0;
   // Event witnesses g_k(t, y); a root is a sign change in the direction given by root_directions.

@@ -264,6 +264,8 @@ double parse_value(const ParamSpec& spec, const std::string& raw, const std::str
   return v;
 }
 
+bool published_loop(const Params& p) { return p.integrator == Integrator::euler && p.euler_scheme == EulerScheme::published; }
+
 void validate(const Params& p) {
   auto fail = [](const std::string& m) { throw InputError("inconsistent parameters: " + m); };
   if (p.psi_max < p.psi_ss) fail("psi.max (" + num(p.psi_max) + ") must be >= psi.ss (" + num(p.psi_ss) + ")");
@@ -271,15 +273,15 @@ void validate(const Params& p) {
   if (p.speed > p.max_wheel_speed) fail("robot.speed exceeds body.max_wheel_speed");
   replay::mechanism(p).validate(p);
   if (p.wall_turn_until < p.backup_time) fail("wall.turn_until must be >= wall.backup_time");
-  const bool published_loop = p.integrator == Integrator::euler && p.euler_scheme == EulerScheme::published;
+  const bool published = published_loop(p);
   // The published stepper has neither of these (they would be silently ignored).
-  if (published_loop && p.wall_network == WallNetwork::running)
+  if (published && p.wall_network == WallNetwork::running)
     fail("wall.network = running needs the continuous model (numerics.integrator = cvode, or euler with numerics.euler_scheme = plain): the published loop has only the frozen wall procedure");
-  if (published_loop && p.inhibition)
+  if (published && p.inhibition)
     fail("inhibition.enabled = true needs the continuous model (numerics.integrator = cvode, or euler with numerics.euler_scheme = plain): the published stepper has no global inhibition");
-  if (!published_loop && p.decision_clock != DecisionClock::iterations)
+  if (!published && p.decision_clock != DecisionClock::iterations)
     fail("protocol.decision_clock = robot applies to the published loop only (numerics.integrator = euler, numerics.euler_scheme = published); the continuous protocol has one clock");
-  if (!published_loop && p.reward_motion != RewardMotion::stopped)
+  if (!published && p.reward_motion != RewardMotion::stopped)
     fail("protocol.reward_motion = driving applies to the published loop only (numerics.integrator = euler, numerics.euler_scheme = published)");
   if (p.body_model != BodyModel::ode && p.wall_contact != WallContact::disc)
     fail("body.wall_contact = box needs body.model = ode (the kinematic body's footprint is a disc)");

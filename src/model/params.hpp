@@ -137,6 +137,10 @@ std::string allowed_text(const ParamSpec& spec);
 // Throws revreplay::InputError naming `where`, the key, the value and the allowed range.
 double parse_value(const ParamSpec& spec, const std::string& text, const std::string& where);
 
+// The published 10 ms loop (docs/model.md §N3, §N8): numerics.integrator = euler with
+// numerics.euler_scheme = published. Everything that asks "is this the published loop?" asks this.
+bool published_loop(const Params& p);
+
 // Checks that need more than one parameter (e.g. start box inside the arena). Throws InputError.
 void validate(const Params& p);
 

@@ -23,10 +23,6 @@ using model::kSyn;
 
 namespace {
 
-constexpr std::uint64_t kStreamWeights = 20;
-constexpr std::uint64_t kStreamStarts = 21;
-constexpr std::uint64_t kStreamDecisions = 22;
-constexpr std::uint64_t kStreamReplay = 23;
 // Wall manoeuvres in a row without any exploration in between: the robot cannot leave the
 // wall, and the trial is given up as timed out ("stuck_at_wall").
 constexpr int kMaxWallStreak = 50;
@@ -40,19 +36,14 @@ std::unique_ptr<body::Body> make_body(const model::Params& p) {
   return p.body_model == model::BodyModel::ode ? body::make_ode_body(cfg) : body::make_kinematic_body(cfg);
 }
 
-std::vector<double> initial_weights(const model::Params& p, const model::Network& net, const ExperimentSpec& spec) {
+std::vector<double> initial_weights(const model::Network& net, const ExperimentSpec& spec) {
   if (spec.initial_weights) return *spec.initial_weights;
-  Rng rng(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), kStreamWeights});
-  std::vector<double> W(kSyn);
-  for (int i = 0; i < kAction; ++i)
-    for (int j = 0; j < model::kPlace; ++j) W[std::size_t(j) * kAction + i] = rng.uniform();
-  net.normalise_weights(W.data(), true);
-  (void)p;
-  return W;
+  Rng rng(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), streams::kWeights});
+  return random_weights(net, rng);
 }
 
 // The shuffled replay's stream: per condition, like the decisions' noise.
-Rng replay_stream(const ExperimentSpec& spec) { return Rng(spec.seed, {spec.condition, std::uint64_t(spec.index), kStreamReplay}); }
+Rng replay_stream(const ExperimentSpec& spec) { return Rng(spec.seed, {spec.condition, std::uint64_t(spec.index), streams::kReplay}); }
 
 // Per-trial statistics of the decisions.
 struct DecisionStats {
@@ -155,10 +146,10 @@ double outside_target(ExperimentObserver& obs, const ExperimentSpec& spec, int t
 class ReferenceLoop {
  public:
   ReferenceLoop(const model::Params& p, const ExperimentSpec& spec, ExperimentObserver* obs, const std::atomic<bool>* stop)
-      : p_(p), spec_(spec), obs_(obs), stop_(stop), net_(p), W0_(initial_weights(p, net_, spec)), eng_(net_, W0_.data()),
+      : p_(p), spec_(spec), obs_(obs), stop_(stop), net_(p), W0_(initial_weights(net_, spec)), eng_(net_, W0_.data()),
         replay_draws_(replay_stream(spec)),
-        starts_(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), kStreamStarts}),
-        drng_(spec.seed, {spec.condition, std::uint64_t(spec.index), kStreamDecisions}), dm_(net_, drng_),
+        starts_(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), streams::kStarts}),
+        drng_(spec.seed, {spec.condition, std::uint64_t(spec.index), streams::kDecisions}), dm_(net_, drng_),
         body_(make_body(p)), man_(p), task_(p), dt_(p.dt), rdt_(p.robot_time_per_iteration),
         decision_dt_(p.decision_clock == model::DecisionClock::robot ? rdt_ : dt_),
         per_decision_(std::max(1L, std::lround(p.decision_interval / decision_dt_))),
@@ -458,9 +449,9 @@ HermitePath::Knot knot_of(double t, const body::Body& b) {
 class ContinuousLoop {
  public:
   ContinuousLoop(const model::Params& p, const ExperimentSpec& spec, ExperimentObserver* obs, const std::atomic<bool>* stop)
-      : p_(p), spec_(spec), obs_(obs), stop_(stop), net_(p), W0_(initial_weights(p, net_, spec)),
-        eng_(net_, W0_.data(), path_), starts_(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), kStreamStarts}),
-        drng_(spec.seed, {spec.condition, std::uint64_t(spec.index), kStreamDecisions}), dm_(net_, drng_),
+      : p_(p), spec_(spec), obs_(obs), stop_(stop), net_(p), W0_(initial_weights(net_, spec)),
+        eng_(net_, W0_.data(), path_), starts_(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), streams::kStarts}),
+        drng_(spec.seed, {spec.condition, std::uint64_t(spec.index), streams::kDecisions}), dm_(net_, drng_),
         replay_draws_(replay_stream(spec)), body_(make_body(p)), task_(p), finder_(p, task_, path_), man_(p),
         act_dt_(obs ? obs->activity_interval() : 0.0) {
     eng_.set_replay_draws(&replay_draws_);
@@ -752,7 +743,7 @@ body::BodyConfig body_config(const model::Params& p) {
 
 ExperimentResult run_experiment(const model::Params& p, const ExperimentSpec& spec, ExperimentObserver* obs,
                                 const std::atomic<bool>* stop) {
-  if (p.integrator == model::Integrator::euler && p.euler_scheme == model::EulerScheme::published)
+  if (model::published_loop(p))
     return run_reference(p, spec, obs, stop);
   ContinuousLoop loop(p, spec, obs, stop);
   return loop.run();

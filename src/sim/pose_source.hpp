@@ -41,7 +41,6 @@ class HermitePath final : public PoseSource {
   // Drop knots at or after t (a rollback; at least the first knot is kept).
   void truncate_from(double t);
   bool empty() const { return knots_.empty(); }
-  double t_end() const { return knots_.back().t; }
   body::Pose pose_at(double t) const override;
   const std::vector<Knot>& knots() const { return knots_; }
 

@@ -3,7 +3,7 @@
 // only in how they advance the network between the protocol's switches:
 //   sim/network_engine.hpp   the continuous model, integrated by CVODE or plain Euler up to the
 //                            exact switch times (the "exact clock" below);
-//   sim/published_engine.hpp the published 10 ms iteration (integrate/published_stepper.hpp),
+//   sim/published_engine.hpp the published 10 ms iteration (model/published_stepper.hpp),
 //                            whose reward period is timed by the published counter t_r (the
 //                            "counted clock").
 // The protocol owns the phase, what drives the network in it (PhaseDrive), the replay path and

@@ -36,7 +36,7 @@ const double* PublishedEngine::injection(int segment) {
 void PublishedEngine::reward_iteration(double t) {
   const PhaseDrive goal = proto_.drive();  // (the phase table's goal row: R, lambda)
   const Protocol::Count c = proto_.count(t);
-  integrate::StepDrive d;
+  model::StepDrive d;
   d.pose_driven = false;
   d.reward = goal.reward;
   d.lambda = goal.lambda;

@@ -1,5 +1,5 @@
 // The published engine: the protocol (sim/protocol.hpp) on the published 10 ms stepping scheme
-// (integrate/published_stepper.hpp), on the counted clock. What each of its calls does to the
+// (model/published_stepper.hpp), on the counted clock. What each of its calls does to the
 // network is the published code's (docs/model.md §N3); the protocol decides which call comes
 // when (the closed loop, sim/closed_loop.cpp, or a trajectory's reward column, row()).
 //
@@ -16,7 +16,7 @@
 #include <array>
 #include <vector>
 
-#include "integrate/published_stepper.hpp"
+#include "model/published_stepper.hpp"
 #include "model/network.hpp"
 #include "sim/protocol.hpp"
 
@@ -30,7 +30,7 @@ class PublishedEngine {
   const Protocol& protocol() const { return proto_; }
   std::vector<EngineEvent>& events() { return proto_.events(); }
   void set_replay_draws(model::replay::Draws* draws) { proto_.set_replay_draws(draws); }
-  const integrate::PublishedStepper& stepper() const { return st_; }
+  const model::PublishedStepper& stepper() const { return st_; }
 
   // `y`: the decision's action values replacing the heading code (learn.exploration_y = sample),
   // or nullptr. Ignored unless learn.exploration_y = sample.
@@ -53,7 +53,7 @@ class PublishedEngine {
 
   const model::Network& net_;
   const model::Params& p_;
-  integrate::PublishedStepper st_;
+  model::PublishedStepper st_;
   Protocol proto_;
   const bool sample_mode_;
   const int wall_updates_;

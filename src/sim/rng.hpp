@@ -70,6 +70,20 @@ class Rng {
   double spare_ = 0;
 };
 
+// Every random stream's purpose id, in one table (results depend on these numbers: never reuse
+// or renumber one). A stream is Rng(seed, {ids...}):
+//   experiments (run, sweep): Rng(seed, {condition, experiment index, purpose})
+//     kWeights    20  shared condition  initial weights U[0, 1) (ExperimentSpec::shared_condition)
+//     kStarts     21  shared condition  start poses (sim::Task::start_pose)
+//     kDecisions  22  condition         decision noise and the semi-random walk
+//     kReplay     23  condition         the shuffled replay's order (ReplayDraws)
+//   traces (run_trace, random_weights(net, seed)): Rng(seed, {purpose})
+//     kTraceWeights 1, kTraceDecisions 2, kTraceReplay 3
+namespace streams {
+inline constexpr std::uint64_t kWeights = 20, kStarts = 21, kDecisions = 22, kReplay = 23;
+inline constexpr std::uint64_t kTraceWeights = 1, kTraceDecisions = 2, kTraceReplay = 3;
+}  // namespace streams
+
 // A stream of its own for the replay mechanisms (replay.mechanism = shuffled), so that their
 // draws never perturb the decisions, the start poses or the weights.
 class ReplayDraws final : public model::replay::Draws {

@@ -32,7 +32,6 @@ class Task {
   double goal_witness(int trial, const body::Pose& q) const;
   body::Pose start_pose(int trial, Rng& rng) const;
   double timeout() const { return p_.timeout; }
-  double arena_radius() const { return p_.arena_radius; }
 
  private:
   const model::Params p_;  // a copy: a Task may outlive the parameters it was built from

@@ -20,9 +20,6 @@ using model::kSyn;
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr std::uint64_t kStreamWeights = 1;
-constexpr std::uint64_t kStreamDecisions = 2;
-constexpr std::uint64_t kStreamReplay = 3;
 
 double eps_of(double t) { return 1e-9 * std::max(1.0, std::fabs(t)); }
 
@@ -51,10 +48,10 @@ TraceResult run_published(const model::Network& net, const std::vector<Trajector
                           const TraceSpec& spec, TraceSink& sink) {
   const model::Params& p = net.params();
   PublishedEngine eng(net, W0);
-  const integrate::PublishedStepper& st = eng.stepper();
-  ReplayDraws replay_draws(Rng(spec.seed, {kStreamReplay}));
+  const model::PublishedStepper& st = eng.stepper();
+  ReplayDraws replay_draws(Rng(spec.seed, {streams::kTraceReplay}));
   eng.set_replay_draws(&replay_draws);
-  Rng rng(spec.seed, {kStreamDecisions});
+  Rng rng(spec.seed, {streams::kTraceDecisions});
   DecisionMaker dm(net, rng);
   const bool sample_mode = p.exploration_y == model::ExplorationY::sample;
   const long per_decision = std::max(1L, std::lround(p.decision_interval / p.dt));
@@ -133,10 +130,10 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
   const TrajectoryPath tp = trajectory_path(p, rows);
   const HermitePath& path = tp.path;
   NetworkEngine eng(net, W0, path);
-  ReplayDraws replay_draws(Rng(spec.seed, {kStreamReplay}));
+  ReplayDraws replay_draws(Rng(spec.seed, {streams::kTraceReplay}));
   eng.set_replay_draws(&replay_draws);
   std::size_t next_jump = 0;
-  Rng rng(spec.seed, {kStreamDecisions});
+  Rng rng(spec.seed, {streams::kTraceDecisions});
   DecisionMaker dm(net, rng);
   const bool sample_mode = p.exploration_y == model::ExplorationY::sample;
 
@@ -255,7 +252,11 @@ TrajectoryPath trajectory_path(const model::Params& p, const std::vector<Traject
 }
 
 std::vector<double> random_weights(const model::Network& net, std::uint64_t seed) {
-  Rng rng(seed, {kStreamWeights});
+  Rng rng(seed, {streams::kTraceWeights});
+  return random_weights(net, rng);
+}
+
+std::vector<double> random_weights(const model::Network& net, Rng& rng) {
   std::vector<double> W(kSyn);
   for (int i = 0; i < kAction; ++i)
     for (int j = 0; j < kPlace; ++j) W[std::size_t(j) * kAction + i] = rng.uniform();
@@ -266,7 +267,7 @@ std::vector<double> random_weights(const model::Network& net, std::uint64_t seed
 TraceResult run_trace(const model::Network& net, const std::vector<TrajectoryRow>& rows, const double* W0,
                       const TraceSpec& spec, TraceSink& sink) {
   const model::Params& p = net.params();
-  if (p.integrator == model::Integrator::euler && p.euler_scheme == model::EulerScheme::published)
+  if (model::published_loop(p))
     return run_published(net, rows, W0, spec, sink);
   return run_continuous(net, rows, W0, spec, sink);
 }

@@ -25,6 +25,8 @@
 
 namespace revreplay::sim {
 
+class Rng;
+
 struct TrajectoryRow {
   double t = 0, x = 0, y = 0, theta = 0;
   int reward = 0;
@@ -77,5 +79,7 @@ TraceResult run_trace(const model::Network& net, const std::vector<TrajectoryRow
 // Initial weights drawn from a seed: U[0, 1) (row-major draw order), then the preset's
 // normalisation (l2_clip: unit L2 columns; l1_initial: columns divided by their sum).
 std::vector<double> random_weights(const model::Network& net, std::uint64_t seed);
+// The same draw from a given stream (the closed loop's: streams::kWeights, sim/rng.hpp).
+std::vector<double> random_weights(const model::Network& net, Rng& rng);
 
 }  // namespace revreplay::sim

@@ -50,8 +50,7 @@ void validate_sequence(const Params& p) {
     throw InputError("inconsistent parameters: " + which + ": replay.delay + replay.cells x replay.cell_duration (" +
                      num(p.replay_delay) + " + " + std::to_string(p.replay_cells) + " x " + num(p.replay_cell_duration) +
                      " s) must end within reward.goal_duration (" + num(p.reward_duration) + " s)");
-  const bool published_loop = p.integrator == Integrator::euler && p.euler_scheme == EulerScheme::published;
-  if (published_loop && p.replay_cell_duration < p.dt)
+  if (published_loop(p) && p.replay_cell_duration < p.dt)
     throw InputError("inconsistent parameters: " + which + ": replay.cell_duration (" + num(p.replay_cell_duration) +
                      " s) is shorter than numerics.dt (" + num(p.dt) +
                      " s): the published loop would skip cells (use at least one iteration per cell)");

@@ -7,7 +7,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "integrate/published_stepper.hpp"
+#include "model/published_stepper.hpp"
 #include "test_support.hpp"
 
 using namespace revreplay;
@@ -46,7 +46,7 @@ double logistic(double a) { return 1.0 / (1.0 + std::exp(-a)); }
 TEST(PublishedStepper, FirstIterationsByHand) {
   const model::Network net(test::preset("reference"));
   std::vector<double> W(kSyn, 1.0 / std::sqrt(72.0));
-  integrate::PublishedStepper st(net, W.data());
+  model::PublishedStepper st(net, W.data());
   const double px = net.centre_x(45), py = net.centre_y(45), th = 0.3;
   st.step_pose(px, py, th);
   // Iteration 0: I uses I_place' = 0; x = 0; psi moves by dt (psi_ss - psi)/tau + dt 3 sig(-10).

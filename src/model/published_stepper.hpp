@@ -1,6 +1,7 @@
 // The published implementation's 10 ms stepping scheme (docs/model.md §N3), step for step and
 // in the same order. It knows no rewards, walls or replay: each iteration is given its drive
-// (StepDrive) by the protocol (sim/protocol.hpp, run by sim/published_engine.hpp). Iteration n
+// (StepDrive) by the protocol (sim/protocol.hpp, run by sim/published_engine.hpp); it is the model's discrete form (not a
+// solver over a System), so it lives in model/ beside the continuous right-hand side. Iteration n
 // reads the drive of row n and computes every new value from the values of iteration n-1:
 //
 // pose-driven iteration (exploration)
@@ -35,7 +36,7 @@
 #include "common/cpu_dispatch.hpp"
 #include "model/network.hpp"
 
-namespace revreplay::integrate {
+namespace revreplay::model {
 
 // The drive of one iteration.
 struct StepDrive {
@@ -46,13 +47,13 @@ struct StepDrive {
   double reward = 0;          // R of the weight update
   double lambda = 0;          // recurrent gate
   const double* injection = nullptr;  // P (100); nullptr: none
-  model::Rule rule = model::Rule::explore;
+  Rule rule = Rule::explore;
 };
 
 class PublishedStepper {
  public:
   // W0: initial weights, column-major 72 x 100, used as given.
-  PublishedStepper(const model::Network& net, const double* W0);
+  PublishedStepper(const Network& net, const double* W0);
 
   // One iteration.
   void step(const StepDrive& d);
@@ -95,16 +96,16 @@ class PublishedStepper {
   REVREPLAY_HOT void update_column(int j, double cs);
   REVREPLAY_HOT void decay_and_accumulate(const double* g, const double* xp, double dt);
 
-  const model::Network& net_;
-  const model::Params& p_;
-  std::array<double, model::kPlace> I_{}, x_{}, psi_{}, D_{}, F_{}, Ip_{};
-  std::array<double, model::kAction> yt_{}, y_{};
+  const Network& net_;
+  const Params& p_;
+  std::array<double, kPlace> I_{}, x_{}, psi_{}, D_{}, F_{}, Ip_{};
+  std::array<double, kAction> yt_{}, y_{};
   std::vector<double> W_, E_, T_;
-  model::Workspace ws_;  // active columns of x'
-  std::array<bool, model::kPlace> touched_{};  // columns whose trace may be non-zero
-  std::array<int, model::kPlace> touched_list_{};
+  Workspace ws_;  // active columns of x'
+  std::array<bool, kPlace> touched_{};  // columns whose trace may be non-zero
+  std::array<int, kPlace> touched_list_{};
   int n_touched_ = 0;
   double scale_ = 1.0;   // e = scale_ * E_
 };
 
-}  // namespace revreplay::integrate
+}  // namespace revreplay::model

@@ -1,4 +1,4 @@
-#include "integrate/published_stepper.hpp"
+#include "model/published_stepper.hpp"
 
 #include "common/errors.hpp"
 #include "common/reduce.hpp"
@@ -6,13 +6,9 @@
 #include <algorithm>
 #include <cmath>
 
-namespace revreplay::integrate {
+namespace revreplay::model {
 
-using model::kAction;
-using model::kPlace;
-using model::kSyn;
-
-PublishedStepper::PublishedStepper(const model::Network& net, const double* W0)
+PublishedStepper::PublishedStepper(const Network& net, const double* W0)
     : net_(net), p_(net.params()), W_(W0, W0 + kSyn), E_(kSyn, 0.0), T_(kSyn, 0.0) {
   psi_.fill(p_.psi_ss);
   reset_activity();
@@ -62,7 +58,7 @@ void PublishedStepper::reset_activity() {
 void PublishedStepper::update_column(int j, double cs) {
   double* w = W_.data() + std::size_t(j) * kAction;
   const double* Ej = E_.data() + std::size_t(j) * kAction;
-  if (p_.weight_norm != model::WeightNorm::l2_clip) {
+  if (p_.weight_norm != WeightNorm::l2_clip) {
 #pragma omp simd
     for (int i = 0; i < kAction; ++i) w[i] += cs * Ej[i];
     return;
@@ -131,7 +127,7 @@ void PublishedStepper::freeze_tag() {
 void PublishedStepper::step(const StepDrive& d) { step_impl(d); }
 
 void PublishedStepper::step_impl(const StepDrive& d) {
-  const model::Params& p = p_;
+  const Params& p = p_;
   const double dt = p.dt;
 
   // Previous values x', D', F' are needed by steps 3, 4, the recurrent input and the
@@ -198,9 +194,9 @@ void PublishedStepper::step_impl(const StepDrive& d) {
     std::array<double, kAction> yrep;
     net_.action_replay(W_.data(), T_.data(), xp.data(), ws_, yrep.data());
     for (int a = 0; a < n_touched_; ++a) update_column(touched_list_[a], c * scale_);
-    if (d.rule == model::Rule::replay_absolute)
+    if (d.rule == Rule::replay_absolute)
       for (int i = 0; i < kAction; ++i) y_[i] = yt_[i] + yrep[i];  // y - y~ = y_replay
-    else if (d.rule == model::Rule::replay_difference)
+    else if (d.rule == Rule::replay_difference)
       for (int i = 0; i < kAction; ++i) y_[i] = yrep[i];
     // else: the RL rule with the held y
   }
@@ -208,4 +204,4 @@ void PublishedStepper::step_impl(const StepDrive& d) {
   decay_and_accumulate(g.data(), xp.data(), dt);
 }
 
-}  // namespace revreplay::integrate
+}  // namespace revreplay::model
