@@ -1,8 +1,10 @@
 // The robot, as the rest of revreplay sees it: a pose, a (v, omega) command, a nose sonar and
-// wall contact. Two implementations: a kinematic unicycle (fast sweeps, tests) and an Open
-// Dynamics Engine rigid-body MiRo-e (default). The body knows nothing of neurons.
+// wall contact. The implementations are registered in body/registry.hpp (body.model): a
+// kinematic unicycle (fast sweeps, tests) and an Open Dynamics Engine rigid-body MiRo-e
+// (default). The body knows nothing of neurons.
 #pragma once
 
+#include <atomic>
 #include <memory>
 #include <string>
 #include <vector>
@@ -31,7 +33,24 @@ struct BodyConfig {
   double sonar_max = 1.0;        // m, readings beyond are reported as sonar_max
   double physics_dt = 0.01;      // s, fixed rigid-body step (ODE body)
   bool box_contact = false;      // ODE body: the chassis box, not the footprint disc, meets the wall
+  // Polled between physics substeps (a long step() is interruptible: it throws revreplay::Stopped,
+  // common/stop.hpp); not owned, may be null.
+  const std::atomic<bool>* stop = nullptr;
 };
+
+// The most a body can move: the bounds the event finder's scan relies on (a goal entry or a
+// sonar crossing is never stepped over while no point of the robot moves faster than these) and
+// the pose-jump test of a trajectory (a move beyond what the body can make is a new start).
+struct SpeedBounds {
+  double linear = 0;   // m/s, speed of the axle centre
+  double angular = 0;  // rad/s, turn rate
+};
+
+// A differential drive whose wheels saturate at max_wheel_speed: |v| <= max_wheel_speed and
+// |omega| <= 2 max_wheel_speed / wheel_track.
+inline SpeedBounds differential_drive_bounds(const BodyConfig& c) {
+  return {c.max_wheel_speed, 2.0 * c.max_wheel_speed / c.wheel_track};
+}
 
 class Body {
  public:
@@ -58,7 +77,5 @@ class Body {
   virtual std::string name() const = 0;
 };
 
-std::unique_ptr<Body> make_kinematic_body(const BodyConfig& cfg);
-std::unique_ptr<Body> make_ode_body(const BodyConfig& cfg);
 
 }  // namespace revreplay::body

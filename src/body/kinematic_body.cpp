@@ -12,6 +12,7 @@
 
 #include "body/arena.hpp"
 #include "body/body.hpp"
+#include "body/registry.hpp"
 #include "common/errors.hpp"
 
 namespace revreplay::body {
@@ -197,8 +198,20 @@ class KinematicBody final : public Body {
 
 }  // namespace
 
-std::unique_ptr<Body> make_kinematic_body(const BodyConfig& cfg) {
-  return std::make_unique<KinematicBody>(cfg);
+namespace {
+
+class Unicycle final : public Kind {
+ public:
+  std::string summary() const override { return "a kinematic unicycle (fast sweeps)"; }
+  std::unique_ptr<Body> make(const BodyConfig& cfg) const override { return std::make_unique<KinematicBody>(cfg); }
+  SpeedBounds bounds(const BodyConfig& cfg) const override { return differential_drive_bounds(cfg); }
+};
+
+}  // namespace
+
+const Kind& kinematic_body() {
+  static const Unicycle k;
+  return k;
 }
 
 }  // namespace revreplay::body

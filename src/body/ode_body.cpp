@@ -23,6 +23,8 @@
 
 #include "body/arena.hpp"
 #include "body/body.hpp"
+#include "body/registry.hpp"
+#include "common/stop.hpp"
 #include "common/errors.hpp"
 
 namespace revreplay::body {
@@ -39,6 +41,8 @@ constexpr double kWheelMass = 0.10;      // kg each, on top of the chassis mass
 constexpr double kCasterRadius = 0.02;   // m
 constexpr double kCasterX = -0.20;       // m, caster ball centre (5 cm from the rear)
 constexpr double kSonarZ = kChassisZ;    // m, height of the sonar ray
+// Substeps between two polls of BodyConfig::stop (a power of two; ~1 ms of wall time).
+constexpr long kStopPollSubsteps = 256;
 constexpr double kNoseRadius = 0.01;       // m, wall-collision ball whose tip is the sonar point
 
 // ---- contact and actuation --------------------------------------------------------------------
@@ -199,6 +203,7 @@ class OdeBody final : public Body {
 
   void step(double dt) override {
     if (!(dt > 0)) return;
+    poll_stop(cfg_.stop);
     ensure_ode_thread();
     contact_ = false;
     const double pdt = cfg_.physics_dt;
@@ -211,7 +216,10 @@ class OdeBody final : public Body {
       --n_full;
       rest += pdt;
     }
-    for (long i = 0; i < n_full; ++i) substep(pdt);
+    for (long i = 0; i < n_full; ++i) {
+      if ((i & (kStopPollSubsteps - 1)) == kStopPollSubsteps - 1) poll_stop(cfg_.stop);
+      substep(pdt);
+    }
     if (rest > 0) substep(rest);
     for (std::size_t i = 0; i < 3; ++i) renormalise(i);
     time_ += dt;
@@ -544,8 +552,22 @@ class OdeBody final : public Body {
 
 }  // namespace
 
-std::unique_ptr<Body> make_ode_body(const BodyConfig& cfg) {
-  return std::make_unique<OdeBody>(cfg);
+namespace {
+
+class Miro final : public Kind {
+ public:
+  std::string summary() const override { return "the MiRo-e as a rigid body in the Open Dynamics Engine (default)"; }
+  std::unique_ptr<Body> make(const BodyConfig& cfg) const override { return std::make_unique<OdeBody>(cfg); }
+  // Wheel-driven: the saturated wheels bound it (contacts only slow it).
+  SpeedBounds bounds(const BodyConfig& cfg) const override { return differential_drive_bounds(cfg); }
+  bool box_contact() const override { return true; }
+};
+
+}  // namespace
+
+const Kind& ode_body() {
+  static const Miro k;
+  return k;
 }
 
 }  // namespace revreplay::body

@@ -7,8 +7,10 @@
 #include <map>
 #include <numbers>
 
+#include "body/registry.hpp"
 #include "common/errors.hpp"
 #include "experiment/runner.hpp"
+#include "integrate/registry.hpp"
 #include "io/csv.hpp"
 #include "model/network.hpp"
 #include "sim/closed_loop.hpp"
@@ -190,7 +192,7 @@ void straight_paths(const model::Params& base, const ReplayStudySpec& spec, cons
       }
     }
     model::Params pub = base;
-    pub.integrator = model::Integrator::euler;
+    pub.integrator = integrate::registry().index_of("euler");
     pub.euler_scheme = model::EulerScheme::published;
     pub.inhibition = false;
     model::Params cv = base;
@@ -235,9 +237,9 @@ void closed_loop_trials(const model::Params& base, const ReplayStudySpec& spec, 
   for (int k = 0; k < spec.runs; ++k) {
     throw_if_stopped(spec);
     model::Params loop = base;
-    loop.integrator = model::Integrator::euler;
+    loop.integrator = integrate::registry().index_of("euler");
     loop.euler_scheme = model::EulerScheme::plain;
-    loop.body_model = model::BodyModel::kinematic;
+    loop.body_model = body::registry().index_of("kinematic");
     sim::ExperimentSpec es;
     es.index = k;
     es.seed = spec.seed;
@@ -269,7 +271,7 @@ void closed_loop_trials(const model::Params& base, const ReplayStudySpec& spec, 
 ReplayStudyResult run_replay_study(const model::Params& p, const ReplayStudySpec& spec) {
   model::Params base = p;
   base.replay = true;
-  base.integrator = model::Integrator::cvode;
+  base.integrator = integrate::registry().index_of("cvode");
   const Conditions conds = conditions(base, spec);
   ReplayStudyResult res;
   straight_paths(base, spec, conds, res);

@@ -23,6 +23,7 @@
 #include "common/errors.hpp"
 #include "integrate/fast_nvector.hpp"
 #include "integrate/integrator.hpp"
+#include "integrate/registry.hpp"
 
 namespace revreplay::integrate {
 
@@ -43,19 +44,6 @@ Stats& Stats::operator+=(const Stats& o) {
   state_seconds += o.state_seconds;
   seconds += o.seconds;
   return *this;
-}
-
-Options options_from(const model::Params& p) {
-  Options o;
-  o.method = p.method;
-  o.precond = p.precond;
-  o.rtol = p.rtol;
-  o.atol = p.atol;
-  o.max_step = p.max_step;
-  o.max_steps = p.max_steps;
-  o.max_order = p.max_order;
-  o.dt = p.dt;
-  return o;
 }
 
 namespace {
@@ -189,7 +177,7 @@ class Cvode final : public Integrator {
   Cvode(const Cvode&) = delete;
   Cvode& operator=(const Cvode&) = delete;
 
-  std::string name() const override { return opt_.method == model::Method::adams ? "cvode-adams" : "cvode-bdf"; }
+  std::string name() const override { return opt_.method == Method::adams ? "cvode-adams" : "cvode-bdf"; }
 
   void reset(double t0, const double* y0) override {
     // The system may have changed its size since the last restart (an active set): every
@@ -301,7 +289,7 @@ class Cvode final : public Integrator {
   }
 
   void setup(double t0) {
-    mem_ = CVodeCreate(opt_.method == model::Method::adams ? CV_ADAMS : CV_BDF, ctx_);
+    mem_ = CVodeCreate(opt_.method == Method::adams ? CV_ADAMS : CV_BDF, ctx_);
     if (!mem_) throw NumericalError("CVodeCreate failed");
     check(CVodeInit(mem_, rhs_tramp, t0, y_), "CVodeInit");
     check(CVodeSetUserData(mem_, this), "CVodeSetUserData");
@@ -311,7 +299,7 @@ class Cvode final : public Integrator {
     check(CVodeSetMaxNumSteps(mem_, opt_.max_steps), "CVodeSetMaxNumSteps");
     if (opt_.max_step > 0) check(CVodeSetMaxStep(mem_, opt_.max_step), "CVodeSetMaxStep");
     if (opt_.max_order > 0) check(CVodeSetMaxOrd(mem_, opt_.max_order), "CVodeSetMaxOrd");
-    if (opt_.method == model::Method::adams) {
+    if (opt_.method == Method::adams) {
       fp_.y = N_VClone(y_);
       fp_.f = N_VClone(y_);
       fp_.delta = N_VClone(y_);
@@ -321,7 +309,7 @@ class Cvode final : public Integrator {
       if (!nls_) throw NumericalError("cannot create the fixed-point solver");
       check(CVodeSetNonlinearSolver(mem_, nls_), "CVodeSetNonlinearSolver");
     } else {
-      const bool jacobi = opt_.precond == model::Precond::jacobi;
+      const bool jacobi = opt_.precond == Precond::jacobi;
       ls_ = SUNLinSol_SPGMR(y_, jacobi ? SUN_PREC_LEFT : SUN_PREC_NONE, 5, ctx_);
       if (!ls_) throw NumericalError("SUNLinSol_SPGMR failed");
       check(CVodeSetLinearSolver(mem_, ls_, nullptr), "CVodeSetLinearSolver");
@@ -419,8 +407,20 @@ class Cvode final : public Integrator {
 
 }  // namespace
 
-std::unique_ptr<Integrator> make_cvode(System& sys, const Options& opt) {
-  return std::make_unique<Cvode>(sys, opt);
+namespace {
+
+class CvodeKind final : public Kind {
+ public:
+  std::string summary() const override { return "CVODE, variable step (default)"; }
+  std::unique_ptr<Integrator> make(System& sys, const Options& opt) const override { return std::make_unique<Cvode>(sys, opt); }
+  Scope scope() const override { return Scope::active_set; }
+};
+
+}  // namespace
+
+const Kind& cvode_integrator() {
+  static const CvodeKind k;
+  return k;
 }
 
 }  // namespace revreplay::integrate

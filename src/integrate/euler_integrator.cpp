@@ -1,6 +1,6 @@
 // Plain explicit Euler on the same right-hand side as CVODE, for accuracy studies:
 //   y_{k+1} = P(y_k + h f(t_k, y_k)),  h = dt (shortened only to land on tstop),
-// where P is the model's projection onto its bounds. Output between grid points is the linear
+// where P is the system's projection onto its bounds (System::project). Output between grid points is the linear
 // interpolant (Euler's natural dense output), so the sampling never changes the solution.
 // Roots: a sign change of a witness across a step is located by bisection on the interpolant.
 #include <algorithm>
@@ -8,14 +8,15 @@
 
 #include "common/errors.hpp"
 #include "integrate/integrator.hpp"
+#include "integrate/registry.hpp"
 
 namespace revreplay::integrate {
 namespace {
 
 class Euler final : public Integrator {
  public:
-  Euler(System& sys, const Options& opt, void (*project)(void*, double*), void* ctx)
-      : sys_(sys), dt_(opt.dt), project_(project), ctx_(ctx), n_(sys.size()),
+  Euler(System& sys, const Options& opt)
+      : sys_(sys), dt_(opt.dt), n_(sys.size()),
         y0_(n_), y1_(n_), f_(n_), out_(n_), nr_(sys.n_roots()), g0_(nr_), g1_(nr_), gm_(nr_),
         found_(nr_, 0), dirs_(sys.root_directions()) {
     if (int(dirs_.size()) != nr_) dirs_.assign(nr_, 0);
@@ -46,7 +47,7 @@ class Euler final : public Integrator {
       ++stats_.rhs_evals;
       ++stats_.steps;
       for (int i = 0; i < n_; ++i) y1_[i] = y0_[i] + h * f_[i];
-      if (project_) project_(ctx_, y1_.data());
+      sys_.project(y1_.data());
       // Land exactly on tstop when the remaining gap is below round-off of the grid.
       t1_ = (tstop - (t0_ + h) <= 1e-12 * std::max(1.0, std::fabs(tstop))) ? tstop : t0_ + h;
       if (nr_ > 0 && locate_root()) return Advance::root;
@@ -108,8 +109,6 @@ class Euler final : public Integrator {
 
   System& sys_;
   double dt_;
-  void (*project_)(void*, double*);
-  void* ctx_;
   int n_;
   std::vector<double> y0_, y1_, f_, out_;
   int nr_;
@@ -120,11 +119,20 @@ class Euler final : public Integrator {
   Stats stats_;
 };
 
+class EulerKind final : public Kind {
+ public:
+  std::string summary() const override {
+    return "fixed-step explicit Euler (numerics.dt), or the published 10 ms stepper with numerics.euler_scheme = published";
+  }
+  std::unique_ptr<Integrator> make(System& sys, const Options& opt) const override { return std::make_unique<Euler>(sys, opt); }
+  bool published_scheme() const override { return true; }
+};
+
 }  // namespace
 
-std::unique_ptr<Integrator> make_euler(System& sys, const Options& opt, void (*project)(void*, double*),
-                                       void* ctx) {
-  return std::make_unique<Euler>(sys, opt, project, ctx);
+const Kind& euler_integrator() {
+  static const EulerKind k;
+  return k;
 }
 
 }  // namespace revreplay::integrate

@@ -10,7 +10,7 @@
 // Resizable: each vector owns `capacity` values, and every clone of a vector shares one
 // SharedLength. The integrator sets `n` (and the divisor of the weighted RMS norm) before
 // CVodeReInit, and every vector CVODE and its solvers hold follows. This is how the active-set
-// network integrates only the columns that move (sim/network_engine.hpp).
+// network integrates only the columns that move (sim/active_set_engine.cpp).
 #pragma once
 
 #include <sundials/sundials_nvector.h>

@@ -1,17 +1,21 @@
-// How to advance a model: the system interface the integrators see, and the integrators.
+// How to advance a model: the system interface the integrators see, and the integrators. The
+// integrators know no model (integrate stands on common only); the registered ones are listed in
+// integrate/registry.hpp (numerics.integrator).
 //
-// A System is a right-hand side over one contiguous state (plus optional root functions and a
-// Jacobian diagonal). The caller owns everything that is piecewise constant (the "drive"): after
-// changing it, the caller calls reset() so that no step spans a discontinuity.
+// A System is a right-hand side over one contiguous state (plus optional root functions, a
+// Jacobian diagonal and a projection onto the state's bounds). The caller owns everything that
+// is piecewise constant (the "drive"): after changing it, the caller calls reset() so that no
+// step spans a discontinuity.
 #pragma once
 
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "model/params.hpp"
-
 namespace revreplay::integrate {
+
+enum class Method { adams, bdf };     // CVODE: Adams + fixed point, or BDF + matrix-free SPGMR
+enum class Precond { none, jacobi };  // BDF/SPGMR preconditioner
 
 class System {
  public:
@@ -28,6 +32,9 @@ class System {
   virtual std::vector<int> root_directions() const { return {}; }  // +1 rising, -1 falling, 0 both
   // Diagonal of df/dy (Jacobi preconditioner).
   virtual void jacobian_diagonal(double /*t*/, const double* /*y*/, double* /*diag*/) {}
+  // Projection onto the state's bounds, applied by a fixed-step integrator after every step
+  // (Euler); a variable-step one keeps the bounds by events instead.
+  virtual void project(double* /*y*/) {}
   // A human-readable name of state component i, for failure messages ("W[12,40]").
   virtual std::string component_name(int i) const { return "y[" + std::to_string(i) + "]"; }
 };
@@ -72,8 +79,8 @@ class Integrator {
 };
 
 struct Options {
-  model::Method method = model::Method::adams;
-  model::Precond precond = model::Precond::none;
+  Method method = Method::adams;
+  Precond precond = Precond::none;
   double rtol = 1e-6;
   double atol = 1e-8;
   double max_step = 0;   // 0: unlimited
@@ -81,13 +88,5 @@ struct Options {
   int max_order = 0;     // 0: CVODE's default
   double dt = 0.01;      // Euler
 };
-
-Options options_from(const model::Params& p);
-
-std::unique_ptr<Integrator> make_cvode(System& sys, const Options& opt);
-// Plain explicit Euler on the grid t0 + k dt (steps shortened only at tstop). project() is
-// applied after every step (the model's bounds).
-std::unique_ptr<Integrator> make_euler(System& sys, const Options& opt,
-                                       void (*project)(void* ctx, double* y), void* ctx);
 
 }  // namespace revreplay::integrate

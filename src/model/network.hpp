@@ -68,7 +68,7 @@ struct Drive {
 // Which synapse columns (the 72 synapses of one place cell) a state vector holds, and where.
 // The full layout holds all 100 in cell order (e at Layout::e, W at Layout::W). An active-set
 // state (CVODE) holds only a few "slots": the columns of cells that fire or may fire; the other
-// columns evolve in closed form outside the state (sim/network_engine.hpp).
+// columns evolve in closed form outside the state (sim/active_set_engine.cpp).
 //
 // Without recurrent input (lambda = 0) a silent cell's D, F and psi do not affect anything either,
 // so the place-cell block can be compact too: I of all 100 cells, the inhibition, then D, F and

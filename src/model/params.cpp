@@ -11,7 +11,9 @@
 #include <numbers>
 #include <sstream>
 
+#include "body/registry.hpp"
 #include "common/errors.hpp"
+#include "integrate/registry.hpp"
 #include "model/replay/mechanism.hpp"
 #include "model/task/kind.hpp"
 
@@ -159,18 +161,16 @@ std::vector<ParamSpec> build_table() {
       real(&P::sonar_offset, "body.sonar_offset", 0.15, "m", 0, 10, false, "nose sonar ahead of the wheel axle (assumption)"),
       real(&P::sonar_max, "body.sonar_max", 1.0, "m", 0, 100, true, "sonar maximum range"),
       real(&P::physics_dt, "body.physics_dt", 0.01, "s", 0, 1, true, "rigid-body physics step (ODE body; 10 ms chosen by measurement, docs/body.md)"),
-      choice(&P::body_model, "body.model", BodyModel::ode, {"ode", "kinematic"},
-             "robot body: Open Dynamics Engine MiRo-e (default) or a kinematic unicycle (fast sweeps)"),
+      choice(&P::body_model, "body.model", 0, body::registry().names(), body::documentation()),
       choice(&P::wall_contact, "body.wall_contact", WallContact::disc, {"disc", "box"},
              "ODE body: the geometry that touches the arena wall, the footprint disc (default) or the 0.40 x 0.16 m chassis box (a sensitivity test; docs/body.md)"),
       // ---- numerics
-      choice(&P::integrator, "numerics.integrator", Integrator::cvode, {"cvode", "euler"},
-             "CVODE (variable step, default) or fixed-step Euler"),
+      choice(&P::integrator, "numerics.integrator", 0, integrate::registry().names(), integrate::documentation()),
       choice(&P::euler_scheme, "numerics.euler_scheme", EulerScheme::published, {"published", "plain"},
              "Euler: the published stepper (docs/model.md §N3) or plain explicit Euler on the right-hand side"),
-      choice(&P::method, "numerics.method", Method::adams, {"adams", "bdf"},
+      choice(&P::method, "numerics.method", integrate::Method::adams, {"adams", "bdf"},
              "CVODE method: Adams + fixed-point iteration, or BDF + matrix-free SPGMR"),
-      choice(&P::precond, "numerics.precond", Precond::none, {"none", "jacobi"}, "BDF/SPGMR preconditioner"),
+      choice(&P::precond, "numerics.precond", integrate::Precond::none, {"none", "jacobi"}, "BDF/SPGMR preconditioner"),
       real(&P::dt, "numerics.dt", 0.01, "s", 0, 1, true, "Euler step"),
       real(&P::rtol, "numerics.rtol", 1e-6, "", 0, 1, true, "CVODE relative tolerance"),
       real(&P::atol, "numerics.atol", 1e-8, "", 0, 1, true, "CVODE absolute tolerance (all components)"),
@@ -264,7 +264,9 @@ double parse_value(const ParamSpec& spec, const std::string& raw, const std::str
   return v;
 }
 
-bool published_loop(const Params& p) { return p.integrator == Integrator::euler && p.euler_scheme == EulerScheme::published; }
+bool published_loop(const Params& p) {
+  return integrate::registry().at(p.integrator).published_scheme() && p.euler_scheme == EulerScheme::published;
+}
 
 void validate(const Params& p) {
   auto fail = [](const std::string& m) { throw InputError("inconsistent parameters: " + m); };
@@ -283,8 +285,9 @@ void validate(const Params& p) {
     fail("protocol.decision_clock = robot applies to the published loop only (numerics.integrator = euler, numerics.euler_scheme = published); the continuous protocol has one clock");
   if (!published && p.reward_motion != RewardMotion::stopped)
     fail("protocol.reward_motion = driving applies to the published loop only (numerics.integrator = euler, numerics.euler_scheme = published)");
-  if (p.body_model != BodyModel::ode && p.wall_contact != WallContact::disc)
-    fail("body.wall_contact = box needs body.model = ode (the kinematic body's footprint is a disc)");
+  if (!body::registry().at(p.body_model).box_contact() && p.wall_contact != WallContact::disc)
+    fail("body.wall_contact = box needs body.model = ode (the " + body::registry().names()[std::size_t(p.body_model)] +
+         " body's footprint is a disc)");
   task::kind(p).validate(p);
 }
 

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "integrate/integrator.hpp"
+
 namespace revreplay::model {
 
 inline constexpr int kPlace = 100;   // place cells (10 x 10 grid)
@@ -49,10 +51,6 @@ enum class DecisionClock { iterations, robot };
 enum class RewardMotion { stopped, driving };
 // ODE body: what touches the arena wall, the footprint disc (default) or the chassis box.
 enum class WallContact { disc, box };
-enum class Integrator { cvode, euler };
-enum class BodyModel { ode, kinematic };
-enum class Method { adams, bdf };
-enum class Precond { none, jacobi };
 
 struct Params {
   // --- place cells (Table 1) ---
@@ -97,13 +95,13 @@ struct Params {
   // --- robot body (MiRo-e) ---
   double body_mass, wheel_track, wheel_diameter, max_wheel_speed, sonar_offset, sonar_max;
   double physics_dt;
-  BodyModel body_model;
+  int body_model;  // index into body/registry.cpp's list (body.model)
   WallContact wall_contact;
   // --- numerics ---
-  Integrator integrator;
+  int integrator;  // index into integrate/registry.cpp's list (numerics.integrator)
   EulerScheme euler_scheme;
-  Method method;
-  Precond precond;
+  integrate::Method method;
+  integrate::Precond precond;
   double dt, rtol, atol, max_step;
   int max_steps, max_order;
 };

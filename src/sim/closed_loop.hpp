@@ -13,8 +13,10 @@
 //     time, and the network is integrated to exactly that time. Trial time = exploration time
 //     (wall manoeuvres and reward periods excluded), in robot seconds.
 //
-// Random streams: (seed, condition, experiment, purpose) only, so results do not depend on the
-// thread count or on which experiments run first.
+// The rules of a trial (test order, time-out, wall streak, manoeuvre, goal events, replay
+// counting) are sim/episode.hpp's, for both; the engines are sim/engine.hpp's.
+// Random streams: (seed, condition, experiment, purpose) only (the table: sim/rng.hpp), so
+// results do not depend on the thread count or on which experiments run first.
 #pragma once
 
 #include <atomic>
@@ -41,27 +43,6 @@ struct TrialRecord {
   // Diagnostic: seconds of the trial covered by 2 s windows in which the robot moved less than
   // 10 % of the distance its commands asked for (pinned against the wall); 0 in a healthy trial.
   double pinned_s = 0;
-};
-
-// The pinning diagnostic: fed the body's motion piece by piece (duration, commanded speed,
-// distance actually moved), it reports the union of the 2 s windows in which the robot moved
-// less than 10 % of its commanded distance.
-class PinDetector {
- public:
-  static constexpr double kWindow = 2.0, kFraction = 0.1;
-  void reset();
-  // One piece ending at time t; returns true when a new pinned episode starts with it.
-  bool add(double t, double dt, double commanded_speed, double moved);
-  double pinned_seconds() const { return pinned_; }
-
- private:
-  struct Piece {
-    double t0, t1, cmd, moved;
-  };
-  std::vector<Piece> pieces_;  // the last kWindow seconds (oldest first from head_)
-  std::size_t head_ = 0;
-  double t_first_ = -1, cmd_ = 0, moved_ = 0, pinned_ = 0, pinned_until_ = -1e300;
-  bool in_episode_ = false;
 };
 
 struct ExperimentSpec {

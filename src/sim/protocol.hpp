@@ -1,7 +1,7 @@
 // The task protocol of the network (docs/model.md §N3, §N8): one state machine for explore /
 // goal / wall / reset / timeout, with its phase table, used by both engines. The engines differ
 // only in how they advance the network between the protocol's switches:
-//   sim/network_engine.hpp   the continuous model, integrated by CVODE or plain Euler up to the
+//   sim/continuous_engine.hpp the continuous model, integrated by CVODE or plain Euler up to the
 //                            exact switch times (the "exact clock" below);
 //   sim/published_engine.hpp the published 10 ms iteration (model/published_stepper.hpp),
 //                            whose reward period is timed by the published counter t_r (the
@@ -29,7 +29,7 @@
 // replay_difference per learn.replay_target.
 //
 // The replay path: the cells nearest the pose in phases whose place input is the pose (the
-// engines sample it: every published iteration; every NetworkEngine::kPathDt of the continuous
+// engines sample it: every published iteration; every ContinuousEngine::kPathDt of the continuous
 // clock); every psi/eligibility reset starts it afresh. At the reward onset the mechanism
 // (model/replay/mechanism.hpp) turns it into the plan of the period.
 //

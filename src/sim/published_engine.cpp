@@ -1,21 +1,24 @@
 #include "sim/published_engine.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace revreplay::sim {
 
 PublishedEngine::PublishedEngine(const model::Network& net, const double* W0)
-    : net_(net), p_(net.params()), st_(net, W0), proto_(p_),
+    : Engine(net.params()), net_(net), p_(net.params()), st_(net, W0),
       sample_mode_(p_.exploration_y == model::ExplorationY::sample),
-      wall_updates_(int(std::lround(p_.wall_reward_duration / p_.dt))) {}
+      wall_updates_(int(std::lround(p_.wall_reward_duration / p_.dt))), e_(model::kSyn, 0.0) {}
 
-void PublishedEngine::explore(double px, double py, double theta, const double* y) {
-  st_.step_pose(px, py, theta, sample_mode_ ? y : nullptr);
+void PublishedEngine::explore(double px, double py, double theta) {
+  st_.step_pose(px, py, theta, sample_mode_ ? held_y_.data() : nullptr);
+  ++stats_.steps;
+  ++stats_.rhs_evals;
   proto_.visit(net_.nearest_cell(px, py));
 }
 
-void PublishedEngine::begin_reward(double t) {
-  proto_.begin_reward(t);
+void PublishedEngine::begin_reward() {
+  proto_.begin_reward(t_);
   input_seg_ = -1;
   st_.freeze_tag();
 }
@@ -33,9 +36,9 @@ const double* PublishedEngine::injection(int segment) {
   return cell_input_.data();
 }
 
-void PublishedEngine::reward_iteration(double t) {
+void PublishedEngine::reward_iteration() {
   const PhaseDrive goal = proto_.drive();  // (the phase table's goal row: R, lambda)
-  const Protocol::Count c = proto_.count(t);
+  const Protocol::Count c = proto_.count(t_);
   model::StepDrive d;
   d.pose_driven = false;
   d.reward = goal.reward;
@@ -43,20 +46,22 @@ void PublishedEngine::reward_iteration(double t) {
   d.injection = injection(c.segment);
   d.rule = c.rule;
   st_.step(d);
-  if (c.ends) reset(t, "reset");
+  ++stats_.steps;
+  ++stats_.rhs_evals;
+  if (c.ends) reset("reset");
 }
 
-void PublishedEngine::wall(double t) {
-  proto_.begin_wall(t);  // hold (the published loop refuses wall.network = running)
+void PublishedEngine::begin_wall() {
+  proto_.begin_wall(t_);  // hold (the published loop refuses wall.network = running)
   st_.frozen_updates(wall_updates_, -1.0);
-  reset(t, "wall_reset");
+  reset("wall_reset");
 }
 
-void PublishedEngine::end_hold(double t) { proto_.end_hold(t); }
+void PublishedEngine::end_hold() { proto_.end_hold(t_); }
 
-void PublishedEngine::reset(double t, const char* why) {
+void PublishedEngine::reset(const char* why) {
   st_.reset_psi_elig();
-  proto_.reset(t, why);
+  proto_.reset(t_, why);
 }
 
 void PublishedEngine::trial_reset() {
@@ -65,14 +70,27 @@ void PublishedEngine::trial_reset() {
   if (p_.trial_reset == model::TrialReset::all) st_.reset_activity();
 }
 
-void PublishedEngine::row(double t, double px, double py, double theta, int reward, const double* y) {
+void PublishedEngine::set_held_y(const double* y) { std::copy(y, y + model::kAction, held_y_.begin()); }
+
+void PublishedEngine::row(double t, double px, double py, double theta, int reward) {
+  t_ = t;
   const SignalActions a = proto_.on_signal(reward);
-  if (a.begin_wall) wall(t);
+  if (a.begin_wall) begin_wall();
   if (reward < 0) return;
-  if (a.end_hold) end_hold(t);
-  if (a.begin_reward) begin_reward(t);
-  if (reward > 0) reward_iteration(t);
-  else explore(px, py, theta, y);
+  if (a.end_hold) end_hold();
+  if (a.begin_reward) begin_reward();
+  if (reward > 0) reward_iteration();
+  else explore(px, py, theta);
+}
+
+const Observation& PublishedEngine::observe() {
+  obs_ = {t_, st_.I(), st_.x(), st_.psi(), st_.D(), st_.F(), st_.place_input(), st_.ytilde(), st_.y()};
+  return obs_;
+}
+
+const double* PublishedEngine::eligibility() {
+  st_.eligibility(e_.data());
+  return e_.data();
 }
 
 }  // namespace revreplay::sim

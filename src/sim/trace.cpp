@@ -5,8 +5,11 @@
 #include <cmath>
 #include <limits>
 
+#include "body/registry.hpp"
+#include "common/stop.hpp"
+#include "sim/closed_loop.hpp"
 #include "sim/decision.hpp"
-#include "sim/network_engine.hpp"
+#include "sim/continuous_engine.hpp"
 #include "sim/pose_source.hpp"
 #include "sim/published_engine.hpp"
 #include "sim/rng.hpp"
@@ -56,7 +59,6 @@ TraceResult run_published(const model::Network& net, const std::vector<Trajector
   const bool sample_mode = p.exploration_y == model::ExplorationY::sample;
   const long per_decision = std::max(1L, std::lround(p.decision_interval / p.dt));
   long explore_iters = 0;
-  std::vector<double> held(kAction, 0.0);
   dm.start_trial(rows.front().theta);
 
   TraceResult res;
@@ -82,7 +84,7 @@ TraceResult run_published(const model::Network& net, const std::vector<Trajector
       clock_reward = reward_row;
     }
     const long periods = eng.protocol().periods();
-    eng.row(r.t, r.x, r.y, r.theta, r.reward, held.data());
+    eng.row(r.t, r.x, r.y, r.theta, r.reward);
     const bool reset = eng.protocol().periods() != periods;  // a reward period ended
     for (const EngineEvent& ev : eng.events()) sink.event(ev.t, ev.name);
     eng.events().clear();
@@ -96,7 +98,7 @@ TraceResult run_published(const model::Network& net, const std::vector<Trajector
       ++explore_iters;
       if (sample_mode && explore_iters % per_decision == 0) {
         dm.decide(st.ytilde(), r.theta, explore_iters * p.dt);
-        std::copy(dm.y(), dm.y() + kAction, held.begin());
+        eng.set_held_y(dm.y());
       }
     }
     if (reset) {
@@ -129,7 +131,9 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
   const model::Params& p = net.params();
   const TrajectoryPath tp = trajectory_path(p, rows);
   const HermitePath& path = tp.path;
-  NetworkEngine eng(net, W0, path);
+  const std::unique_ptr<ContinuousEngine> owner = make_continuous_engine(net, W0, path);
+  ContinuousEngine& eng = *owner;
+  eng.set_stop(spec.stop);
   ReplayDraws replay_draws(Rng(spec.seed, {streams::kTraceReplay}));
   eng.set_replay_draws(&replay_draws);
   std::size_t next_jump = 0;
@@ -177,13 +181,13 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
     const double horizon = std::min({t_change, t_dec, t_end});
     const Phase before = eng.phase();
     const double c0 = now();
-    const NetworkEngine::Stop stop = eng.advance(target, horizon);
+    const ContinuousEngine::Stop stop = eng.advance(target, horizon);
     (before == Phase::explore ? res.explore_wall : res.reward_wall) += now() - c0;
     const double dt_adv = eng.t() - t;
     (before == Phase::explore ? res.explore_seconds : res.reward_seconds) += dt_adv;
     if (before == Phase::explore) explore_clock += dt_adv;
     t = eng.t();
-    if (stop == NetworkEngine::Stop::internal) {
+    if (stop == ContinuousEngine::Stop::internal) {
       if (eng.phase() == Phase::explore && before != Phase::explore) {
         // End of a reward period (reset): a new trial's decision clock; reward rows that
         // outlast the reset start a new reward period.
@@ -209,7 +213,7 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
       apply_column(column);
     }
     if (sample_mode && exploring && explore_clock >= next_decision - e) {
-      dm.decide(eng.ytilde_now(), path.pose_at(t).theta, explore_clock);
+      dm.decide(eng.ytilde(), path.pose_at(t).theta, explore_clock);
       eng.set_held_y(dm.y());
       next_decision += p.decision_interval;
     }
@@ -246,7 +250,9 @@ TrajectoryPath trajectory_path(const model::Params& p, const std::vector<Traject
     th[i] = rows[i].theta;
   }
   TrajectoryPath out;
-  out.jumps = find_pose_jumps(ts, xs, ys, th, p.max_wheel_speed, 2.0 * p.max_wheel_speed / p.wheel_track);
+  // A move beyond what the body can make is a new start (body/registry.hpp, SpeedBounds).
+  const body::SpeedBounds b = body::registry().at(p.body_model).bounds(body_config(p));
+  out.jumps = find_pose_jumps(ts, xs, ys, th, b.linear, b.angular);
   out.path = HermitePath::from_samples(ts, xs, ys, th, out.jumps);
   return out;
 }
@@ -267,9 +273,14 @@ std::vector<double> random_weights(const model::Network& net, Rng& rng) {
 TraceResult run_trace(const model::Network& net, const std::vector<TrajectoryRow>& rows, const double* W0,
                       const TraceSpec& spec, TraceSink& sink) {
   const model::Params& p = net.params();
-  if (model::published_loop(p))
-    return run_published(net, rows, W0, spec, sink);
-  return run_continuous(net, rows, W0, spec, sink);
+  try {
+    if (model::published_loop(p)) return run_published(net, rows, W0, spec, sink);
+    return run_continuous(net, rows, W0, spec, sink);
+  } catch (const Stopped&) {  // (a poll inside one long integration)
+    TraceResult res;
+    res.interrupted = true;
+    return res;
+  }
 }
 
 }  // namespace revreplay::sim

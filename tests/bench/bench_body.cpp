@@ -20,6 +20,7 @@
 
 #include "body/arena.hpp"
 #include "body/body.hpp"
+#include "body/registry.hpp"
 #include "../unit/body_random_walk.hpp"
 
 namespace revreplay::body {
@@ -30,7 +31,7 @@ constexpr double kControlDt = 0.01;
 using testing::RandomWalk;
 
 std::unique_ptr<Body> make(bool ode, const BodyConfig& cfg) {
-  return ode ? make_ode_body(cfg) : make_kinematic_body(cfg);
+  return ode ? make_body("ode", cfg) : make_body("kinematic", cfg);
 }
 
 double speed_error(bool ode, const BodyConfig& cfg) {
@@ -111,7 +112,7 @@ BENCHMARK_CAPTURE(BM_BodyRandomWalk, ode, true)
 // Several ODE worlds stepping concurrently (as the experiments do): per-thread throughput.
 void BM_BodyOdeConcurrent(benchmark::State& state) {
   BodyConfig cfg;
-  auto b = make_ode_body(cfg);
+  auto b = make_body("ode", cfg);
   b->reset(Pose{0, 0, 0});
   RandomWalk ctl(static_cast<unsigned>(state.thread_index()) + 1);
   double simulated = 0;

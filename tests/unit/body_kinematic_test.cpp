@@ -9,6 +9,7 @@
 
 #include "body/arena.hpp"
 #include "body/body.hpp"
+#include "body/registry.hpp"
 #include "body_random_walk.hpp"
 
 namespace revreplay::body {
@@ -32,7 +33,7 @@ struct HeadingTracker {
 };
 
 TEST(BodyKinematic, StraightSpeedIsExact) {
-  auto b = make_kinematic_body(BodyConfig{});
+  auto b = make_body("kinematic", BodyConfig{});
   b->reset(Pose{-0.5, 0.1, 0.0});
   b->command(0.2, 0.0);
   b->step(0.5);
@@ -48,7 +49,7 @@ TEST(BodyKinematic, StraightSpeedIsExact) {
 
 TEST(BodyKinematic, TurnRatesAreExact) {
   for (const auto& [v, w] : {std::pair{0.2, 1.0}, std::pair{0.0, 2.0}}) {
-    auto b = make_kinematic_body(BodyConfig{});
+    auto b = make_body("kinematic", BodyConfig{});
     b->reset(Pose{0, 0, 1.0});
     b->command(v, w);
     b->step(0.5);
@@ -64,8 +65,8 @@ TEST(BodyKinematic, TurnRatesAreExact) {
 
 TEST(BodyKinematic, ArcIsExactAndIndependentOfStepSplit) {
   // A full circle of radius v/omega brings the robot back to its start, whatever the step.
-  auto a = make_kinematic_body(BodyConfig{});
-  auto b = make_kinematic_body(BodyConfig{});
+  auto a = make_body("kinematic", BodyConfig{});
+  auto b = make_body("kinematic", BodyConfig{});
   a->reset(Pose{0.1, -0.2, 0.3});
   b->reset(Pose{0.1, -0.2, 0.3});
   a->command(0.1, 1.0);
@@ -88,7 +89,7 @@ TEST(BodyKinematic, ArcIsExactAndIndependentOfStepSplit) {
 
 TEST(BodyKinematic, EachWheelSaturatesIndependently) {
   BodyConfig cfg;
-  auto b = make_kinematic_body(cfg);
+  auto b = make_body("kinematic", cfg);
   b->reset(Pose{0, 0, 0});
   // vr = 0.4 + 2 * 0.082 = 0.564 -> 0.4, vl = 0.236: v = 0.318, omega = 0.164 / 0.164 = 1.
   b->command(0.4, 2.0);
@@ -108,7 +109,7 @@ TEST(BodyKinematic, EachWheelSaturatesIndependently) {
 
 TEST(BodyKinematic, SonarMatchesAnalyticRange) {
   BodyConfig cfg;
-  auto b = make_kinematic_body(cfg);
+  auto b = make_body("kinematic", cfg);
   const Pose poses[] = {{0, 0, 0},        {0.3, 0.2, 0.5},   {-0.4, 0.1, 2.5},
                         {0.2, -0.5, 4.0}, {0.5, 0.5, 0.785}, {0.0, 0.0, 4.712}};
   for (const Pose& p : poses) {
@@ -122,7 +123,7 @@ TEST(BodyKinematic, SonarMatchesAnalyticRange) {
 
 TEST(BodyKinematic, NeverLeavesArenaInTenMinuteRandomWalk) {
   BodyConfig cfg;
-  auto b = make_kinematic_body(cfg);
+  auto b = make_body("kinematic", cfg);
   b->reset(Pose{0, 0, 0});
   RandomWalk ctl(7);
   const double dt = 0.01;
@@ -148,7 +149,7 @@ TEST(BodyKinematic, NeverLeavesArenaInTenMinuteRandomWalk) {
 
 TEST(BodyKinematic, WallContactWhenDrivenIntoWall) {
   BodyConfig cfg;
-  auto b = make_kinematic_body(cfg);
+  auto b = make_body("kinematic", cfg);
   b->reset(Pose{0, 0, 0});
   b->command(0.2, 0.0);
   for (int i = 0; i < 200; ++i) {  // 2 s: nose at 0.55 m, no contact yet
@@ -179,7 +180,7 @@ TEST(BodyKinematic, WallContactWhenDrivenIntoWall) {
 
 TEST(BodyKinematic, SlidesAlongWallWhenDrivenObliquely) {
   BodyConfig cfg;
-  auto b = make_kinematic_body(cfg);
+  auto b = make_body("kinematic", cfg);
   b->reset(Pose{0.5, 0, 1.0});  // heading up and outwards
   b->command(0.2, 0.0);
   for (int i = 0; i < 1000; ++i) {
@@ -192,7 +193,7 @@ TEST(BodyKinematic, SlidesAlongWallWhenDrivenObliquely) {
 
 TEST(BodyKinematic, SaveRestoreReproducesTrajectory) {
   BodyConfig cfg;
-  auto b = make_kinematic_body(cfg);
+  auto b = make_body("kinematic", cfg);
   b->reset(Pose{0, 0, 0});
   RandomWalk ctl(11);
   for (int i = 0; i < 2000; ++i) {
@@ -217,7 +218,7 @@ TEST(BodyKinematic, SaveRestoreReproducesTrajectory) {
 }
 
 TEST(BodyKinematic, TimeAccumulatesAcrossResetAndSteps) {
-  auto b = make_kinematic_body(BodyConfig{});
+  auto b = make_body("kinematic", BodyConfig{});
   b->step(0.25);
   b->reset(Pose{0.1, 0, 0});
   b->step(0.5);

@@ -14,6 +14,7 @@
 
 #include "body/arena.hpp"
 #include "body/body.hpp"
+#include "body/registry.hpp"
 #include "body_random_walk.hpp"
 
 namespace revreplay::body {
@@ -38,7 +39,7 @@ BodyConfig config(double physics_dt) {
 class BodyOdeStep : public ::testing::TestWithParam<double> {};
 
 TEST_P(BodyOdeStep, StraightSpeedWithinTwoPercent) {
-  auto b = make_ode_body(config(GetParam()));
+  auto b = make_body("ode", config(GetParam()));
   b->reset(Pose{-0.7, 0.05, 0.0});
   b->command(0.2, 0.0);
   b->step(0.5);  // start-up
@@ -56,7 +57,7 @@ TEST_P(BodyOdeStep, StraightSpeedWithinTwoPercent) {
 
 TEST_P(BodyOdeStep, TurnRatesWithinFivePercent) {
   for (const auto& [v, w] : {std::pair{0.2, 1.0}, std::pair{0.0, 2.0}}) {
-    auto b = make_ode_body(config(GetParam()));
+    auto b = make_body("ode", config(GetParam()));
     b->reset(Pose{0, 0, 0.3});
     b->command(v, w);
     b->step(0.5);
@@ -82,7 +83,7 @@ INSTANTIATE_TEST_SUITE_P(BodyOdePhysicsDt, BodyOdeStep, ::testing::Values(0.002,
 
 TEST(BodyOde, SonarMatchesAnalyticRange) {
   const BodyConfig cfg;
-  auto b = make_ode_body(cfg);
+  auto b = make_body("ode", cfg);
   const Pose poses[] = {{0, 0, 0},         {0.3, 0.2, 0.5},   {-0.4, 0.1, 2.5},  {0.2, -0.5, 4.0},
                         {0.5, 0.5, 0.785}, {0.0, 0.0, 4.712}, {-0.6, -0.3, 3.3}, {0.1, 0.6, 1.2},
                         {0.62, -0.1, 5.9}, {-0.2, 0.55, 2.0}};
@@ -107,14 +108,14 @@ TEST(BodyOde, SonarMatchesAnalyticRange) {
   // Far from the wall the reading saturates at sonar_max.
   BodyConfig big = cfg;
   big.arena_radius = 3.0;
-  auto c = make_ode_body(big);
+  auto c = make_body("ode", big);
   c->reset(Pose{0, 0, 1.0});
   EXPECT_EQ(c->sonar(), big.sonar_max);
 }
 
 TEST(BodyOde, NeverLeavesArenaInTenMinuteRandomWalk) {
   const BodyConfig cfg;
-  auto b = make_ode_body(cfg);
+  auto b = make_body("ode", cfg);
   b->reset(Pose{0, 0, 0});
   RandomWalk ctl(7);
   int contacts = 0, backups = 0;
@@ -146,7 +147,7 @@ TEST(BodyOde, NeverLeavesArenaInTenMinuteRandomWalk) {
 
 TEST(BodyOde, WallContactWhenDrivenIntoWall) {
   const BodyConfig cfg;
-  auto b = make_ode_body(cfg);
+  auto b = make_body("ode", cfg);
   b->reset(Pose{0, 0, 0});
   b->command(0.2, 0.0);
   for (int i = 0; i < 200; ++i) {  // 2 s: nose at about 0.55 m
@@ -186,7 +187,7 @@ std::vector<double> trace(Body& b, RandomWalk& ctl, int steps, double dt) {
 }
 
 TEST(BodyOde, SaveRestoreReproducesTrajectory) {
-  auto b = make_ode_body(BodyConfig{});
+  auto b = make_body("ode", BodyConfig{});
   b->reset(Pose{0.3, -0.2, 1.0});
   RandomWalk ctl(11);
   // Save at several points of a random walk and replay from each, bit for bit.
@@ -237,7 +238,7 @@ TEST(BodyOde, SaveRestoreReproducesTrajectory) {
 }
 
 TEST(BodyOde, OddStepsAddUpExactly) {
-  auto b = make_ode_body(BodyConfig{});
+  auto b = make_body("ode", BodyConfig{});
   b->command(0.1, 0.5);
   double t = 0;
   for (double dt : {0.0123, 1e-7, 0.005, 0.0050000001, 0.031, 0.001}) {
@@ -251,7 +252,7 @@ TEST(BodyOde, OddStepsAddUpExactly) {
 
 TEST(BodyOde, BitIdenticalInConcurrentThreads) {
   auto run = [] {
-    auto b = make_ode_body(BodyConfig{});
+    auto b = make_body("ode", BodyConfig{});
     b->reset(Pose{0, 0, 0});
     RandomWalk ctl(3);
     std::vector<double> out = trace(*b, ctl, 1500, kDt);
@@ -269,7 +270,7 @@ TEST(BodyOde, BitIdenticalInConcurrentThreads) {
 }
 
 TEST(BodyOde, BodyCreatedInOneThreadSteppedInAnother) {
-  auto b = make_ode_body(BodyConfig{});
+  auto b = make_body("ode", BodyConfig{});
   b->command(0.2, 0.0);
   std::thread t([&] {
     for (int i = 0; i < 100; ++i) b->step(kDt);
@@ -280,8 +281,8 @@ TEST(BodyOde, BodyCreatedInOneThreadSteppedInAnother) {
 
 TEST(BodyOde, InadmissibleResetMovesInsideLikeKinematic) {
   const BodyConfig cfg;
-  auto ode = make_ode_body(cfg);
-  auto kin = make_kinematic_body(cfg);
+  auto ode = make_body("ode", cfg);
+  auto kin = make_body("kinematic", cfg);
   for (const Pose& p : {Pose{0.95, 0, 0}, Pose{0.5, 0.8, 3.0}, Pose{-0.2, -0.85, 4.0}}) {
     ode->reset(p);
     kin->reset(p);
@@ -302,8 +303,8 @@ TEST(BodyOde, InadmissibleResetMovesInsideLikeKinematic) {
 
 TEST(BodyOde, AgreesWithKinematicBody) {
   const BodyConfig cfg;
-  auto ode = make_ode_body(cfg);
-  auto kin = make_kinematic_body(cfg);
+  auto ode = make_body("ode", cfg);
+  auto kin = make_body("kinematic", cfg);
   for (Body* b : {ode.get(), kin.get()}) {
     b->reset(Pose{-0.5, 0, 0});
     b->command(0.2, 0.0);

@@ -1,6 +1,6 @@
 // The ODE MiRo at the wall: approached at any angle, it slides along the wall or its sonar fires
 // and the published manoeuvre frees it; it is never pinned. The pinning diagnostic of the closed
-// loop (sim::PinDetector) measures it, and the distance the ODE body covers in long random walks
+// loop (sim::PinDetector, tested in sim_pin_detector_test.cpp) measures it, and the distance the ODE body covers in long random walks
 // stays close to the kinematic body's (whose wall is frictionless).
 #include <gtest/gtest.h>
 
@@ -10,7 +10,8 @@
 
 #include "body/arena.hpp"
 #include "body/body.hpp"
-#include "sim/closed_loop.hpp"
+#include "body/registry.hpp"
+#include "sim/episode.hpp"
 
 using namespace revreplay;
 using body::Pose;
@@ -87,25 +88,11 @@ Walk walk(body::Body& b, const Pose& start, PublishedWalk ctl, double seconds) {
 
 }  // namespace
 
-TEST(BodyWall, PinDetectorCountsOnlyWindowsWithoutMotion) {
-  sim::PinDetector p;
-  for (int i = 1; i <= 300; ++i) p.add(i * kDt, kDt, 0.2, 0.002);  // 3 s at full speed
-  EXPECT_EQ(p.pinned_seconds(), 0.0);
-  bool started = false;
-  for (int i = 301; i <= 800; ++i) started = p.add(i * kDt, kDt, 0.2, 1e-5) || started;  // 5 s creeping
-  EXPECT_TRUE(started);
-  // Pinned from the first window below 10 % (about 1.8 s into the creep, reaching back 2 s).
-  EXPECT_NEAR(p.pinned_seconds(), 5.0 + 0.2, 0.05);
-  p.reset();
-  for (int i = 1; i <= 300; ++i) p.add(i * kDt, kDt, 0.0, 0.0);  // no command: never pinned
-  EXPECT_EQ(p.pinned_seconds(), 0.0);
-}
-
 TEST(BodyWall, HeadingIntoTheWallAtAnyAngleNeverPins) {
   // The worst case: the controller insists on a heading 30-80 degrees into the wall. The robot
   // must slide off along the wall or back away; it must never stand still.
   const body::BodyConfig cfg;
-  auto ode = body::make_ode_body(cfg);
+  auto ode = body::make_body("ode", cfg);
   for (double deg : {30.0, 45.0, 55.0, 60.0, 70.0, 80.0}) {
     for (double phi : {0.3, 2.0, 4.4}) {  // where on the wall
       for (double side : {1.0, -1.0}) {
@@ -124,8 +111,8 @@ TEST(BodyWall, HeadingIntoTheWallAtAnyAngleNeverPins) {
 
 TEST(BodyWall, LongRandomWalksNeverPinAndCoverTheKinematicDistance) {
   const body::BodyConfig cfg;
-  auto ode = body::make_ode_body(cfg);
-  auto kin = body::make_kinematic_body(cfg);
+  auto ode = body::make_body("ode", cfg);
+  auto kin = body::make_body("kinematic", cfg);
   std::mt19937_64 g(5);
   std::uniform_real_distribution<double> u(0, 1);
   double d_ode = 0, d_kin = 0;

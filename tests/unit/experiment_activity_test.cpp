@@ -6,6 +6,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "integrate/registry.hpp"
 #include "sim/closed_loop.hpp"
 #include "test_support.hpp"
 
@@ -111,7 +112,7 @@ TEST(Activity, PlainEulerIsBitIdenticalAndCvodeWithinTolerance) {
     const sim::ExperimentResult plain = sim::run_experiment(p, spec3());
     ActivityLog log(0.01);
     const sim::ExperimentResult rec = sim::run_experiment(p, spec3(), &log);
-    if (p.integrator == model::Integrator::euler) {
+    if (p.integrator == integrate::registry().index_of("euler")) {
       expect_same(plain, rec);
     } else {
       ASSERT_EQ(plain.trials.size(), rec.trials.size());

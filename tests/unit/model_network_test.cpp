@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "integrate/integrator.hpp"
+#include "integrate/registry.hpp"
 #include "model/network.hpp"
 #include "test_support.hpp"
 
@@ -249,8 +250,8 @@ struct MaxDrive final : integrate::System {
     dr.lambda = 1.0;
     net.rhs(s, d, dr, ws);
   }
+  void project(double* s) override { net.clamp_bounds(s); }
 };
-void clamp(void* net, double* y) { static_cast<const model::Network*>(net)->clamp_bounds(y); }
 }  // namespace
 
 TEST(Network, DepressionAndFacilitationStayInUnitInterval) {
@@ -258,12 +259,11 @@ TEST(Network, DepressionAndFacilitationStayInUnitInterval) {
   const model::Layout& L = net.layout();
   std::vector<double> W(kSyn, 1.0 / std::sqrt(72.0)), s(net.size());
   net.initial_state(s.data(), W.data());
-  for (model::Integrator which : {model::Integrator::cvode, model::Integrator::euler}) {
+  for (const std::string which : {"cvode", "euler"}) {
     MaxDrive sys(net);
     integrate::Options opt;
     opt.dt = 0.01;
-    auto integ = which == model::Integrator::cvode ? integrate::make_cvode(sys, opt)
-                                                   : integrate::make_euler(sys, opt, &clamp, const_cast<model::Network*>(&net));
+    auto integ = integrate::registry().at(integrate::registry().index_of(which)).make(sys, opt);
     integ->reset(0.0, s.data());
     for (int k = 1; k <= 500; ++k) {
       integ->advance(0.01 * k, 5.0);
@@ -274,7 +274,7 @@ TEST(Network, DepressionAndFacilitationStayInUnitInterval) {
         ASSERT_GE(y[L.F + c], -1e-9);
         ASSERT_LE(y[L.F + c], 1.0 + 1e-9);
         // psi's cap is tested with the engine (an event under CVODE); here Euler projects.
-        if (which == model::Integrator::euler) {
+        if (which == "euler") {
           ASSERT_LE(y[L.psi + c], 4.0);
         }
       }

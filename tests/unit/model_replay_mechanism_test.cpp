@@ -9,7 +9,7 @@
 #include "common/errors.hpp"
 #include "model/replay/mechanism.hpp"
 #include "sim/closed_loop.hpp"
-#include "sim/network_engine.hpp"
+#include "sim/continuous_engine.hpp"
 #include "sim/published_engine.hpp"
 #include "sim/rng.hpp"
 #include "test_support.hpp"
@@ -236,7 +236,8 @@ TEST(ReplayMechanism, TheContinuousEngineStopsAtEverySegmentEdge) {
                       "replay.mechanism=forward"});
     const model::Network net(p);
     const std::vector<double> W0 = sim::random_weights(net, 3);
-    sim::NetworkEngine eng(net, W0.data(), poses);
+    const auto owner = sim::make_continuous_engine(net, W0.data(), poses);
+    sim::ContinuousEngine& eng = *owner;
     eng.start(0.0);
     eng.advance(kPathEnd, kPathEnd);
     EXPECT_EQ(cells_of(eng.replay_path()), kRowCells) << integ;
@@ -250,7 +251,7 @@ TEST(ReplayMechanism, TheContinuousEngineStopsAtEverySegmentEdge) {
     std::array<double, kPlace> before;
     std::copy(eng.state(), eng.state() + kPlace, before.begin());
     while (eng.phase() == sim::Phase::goal) {
-      if (eng.advance(t_end, t_end) != sim::NetworkEngine::Stop::internal) continue;
+      if (eng.advance(t_end, t_end) != sim::ContinuousEngine::Stop::internal) continue;
       stops.push_back(eng.t());
       int best = 0;
       for (int j = 1; j < kPlace; ++j)
@@ -279,7 +280,8 @@ TEST(ReplayMechanism, ForwardUnderCvodeAgreesWithFinePlainEuler) {
     const model::Params p = test::preset("reference", o);
     const model::Network net(p);
     const std::vector<double> W0 = sim::random_weights(net, 3);
-    sim::NetworkEngine eng(net, W0.data(), poses);
+    const auto owner = sim::make_continuous_engine(net, W0.data(), poses);
+    sim::ContinuousEngine& eng = *owner;
     eng.start(0.0);
     eng.advance(kPathEnd, kPathEnd);
     eng.begin_reward();

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "body/body.hpp"
+#include "body/registry.hpp"
 #include "common/errors.hpp"
 #include "sim/closed_loop.hpp"
 #include "test_support.hpp"
@@ -106,7 +107,7 @@ TEST(Sensitivity, TheChassisBoxMeetsTheWallBeforeTheDisc) {
     SCOPED_TRACE(box ? "box" : "disc");
     body::BodyConfig cfg;
     cfg.box_contact = box;
-    auto b = body::make_ode_body(cfg);
+    auto b = body::make_body("ode", cfg);
     b->reset({0.5, 0.0, M_PI});
     b->command(-0.1, 0.0);
     bool touched = false;
@@ -125,9 +126,9 @@ TEST(Sensitivity, AStartPoseIsMovedInsideSoThatTheBoxFits) {
   // Rear towards the wall at x = 0.8: the disc fits (0.8 + 0.12 < 1), the box does not
   // (0.8 + 0.25 > 1) and the reset moves the robot towards the centre.
   body::BodyConfig cfg;
-  auto disc = body::make_ode_body(cfg);
+  auto disc = body::make_body("ode", cfg);
   cfg.box_contact = true;
-  auto box = body::make_ode_body(cfg);
+  auto box = body::make_body("ode", cfg);
   disc->reset({0.8, 0.0, M_PI});
   box->reset({0.8, 0.0, M_PI});
   EXPECT_NEAR(disc->pose().x, 0.8, 1e-6);

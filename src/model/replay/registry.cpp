@@ -1,5 +1,5 @@
 // The registration table of the replay mechanisms (mechanism.hpp).
-#include "model/registry.hpp"
+#include "common/registry.hpp"
 #include "model/replay/mechanism.hpp"
 
 namespace revreplay::model::replay {
@@ -13,22 +13,18 @@ namespace revreplay::model::replay {
   X(shuffled)                          \
   X(none)
 
-#define REVREPLAY_DECLARE(name) const Mechanism& name##_mechanism();
-REVREPLAY_REPLAY_MECHANISMS(REVREPLAY_DECLARE)
-#undef REVREPLAY_DECLARE
+using Registered = Mechanism;
+#define REVREPLAY_ENTRY_FN(name) name##_mechanism
+REVREPLAY_REPLAY_MECHANISMS(REVREPLAY_DECLARE_ENTRY)
 
 namespace {
 
 const Registry<Mechanism>& registry() {
-#define REVREPLAY_ENTRY(name) Registry<Mechanism>::Entry{#name, &name##_mechanism},
-  static const Registry<Mechanism> table("replay.mechanism", {REVREPLAY_REPLAY_MECHANISMS(REVREPLAY_ENTRY)});
-#undef REVREPLAY_ENTRY
+  static const Registry<Mechanism> table("replay.mechanism", {REVREPLAY_REPLAY_MECHANISMS(REVREPLAY_LIST_ENTRY)});
   return table;
 }
 
 }  // namespace
-
-#undef REVREPLAY_REPLAY_MECHANISMS
 
 const std::vector<std::string>& names() { return registry().names(); }
 

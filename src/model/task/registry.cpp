@@ -1,5 +1,5 @@
 // The registration table of the tasks (kind.hpp).
-#include "model/registry.hpp"
+#include "common/registry.hpp"
 #include "model/task/kind.hpp"
 
 namespace revreplay::model::task {
@@ -10,22 +10,18 @@ namespace revreplay::model::task {
   X(water_maze)            \
   X(reversal)
 
-#define REVREPLAY_DECLARE(name) const Kind& name##_task();
-REVREPLAY_TASKS(REVREPLAY_DECLARE)
-#undef REVREPLAY_DECLARE
+using Registered = Kind;
+#define REVREPLAY_ENTRY_FN(name) name##_task
+REVREPLAY_TASKS(REVREPLAY_DECLARE_ENTRY)
 
 namespace {
 
 const Registry<Kind>& registry() {
-#define REVREPLAY_ENTRY(name) Registry<Kind>::Entry{#name, &name##_task},
-  static const Registry<Kind> table("task.kind", {REVREPLAY_TASKS(REVREPLAY_ENTRY)});
-#undef REVREPLAY_ENTRY
+  static const Registry<Kind> table("task.kind", {REVREPLAY_TASKS(REVREPLAY_LIST_ENTRY)});
   return table;
 }
 
 }  // namespace
-
-#undef REVREPLAY_TASKS
 
 const std::vector<std::string>& names() { return registry().names(); }
 

@@ -1,0 +1,84 @@
+// One interface for the network engines: what a driver (the closed loop, sim/closed_loop.cpp; a
+// trace, sim/trace.cpp) asks of the network, whichever way it is advanced.
+//
+//   engine                  file                          advanced by (its clock)
+//   PublishedEngine         sim/published_engine.*        the published 10 ms iteration (model/
+//                                                         published_stepper.hpp), one explore() or
+//                                                         reward_iteration() per iteration: the
+//                                                         counted clock
+//   ActiveSetEngine         sim/active_set_engine.cpp     CVODE on what moves, the rest in closed
+//                                                         form, to the exact switch times
+//   FullStateEngine         sim/full_state_engine.cpp     a fixed-step integrator (Euler) on the
+//                                                         whole state, to the exact switch times
+// The two continuous engines share ContinuousEngine (sim/continuous_engine.hpp: the drive, the
+// path, the transitions, the observation); make_continuous_engine picks the one the integrator's
+// registry entry names (integrate/registry.hpp, Scope). Every engine runs the task protocol
+// (sim/protocol.hpp), which it owns here: the phase, the replay path and plan, the event log.
+//
+// The transitions act at the engine's time: the continuous engines' own clock t(), the published
+// engine's set_time() (the driver's clock: the robot clock of the closed loop, a trajectory row's t).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "integrate/integrator.hpp"
+#include "model/params.hpp"
+#include "model/replay/mechanism.hpp"
+#include "sim/protocol.hpp"
+
+namespace revreplay::sim {
+
+// The network's observables at one time (a trace's sample).
+struct Observation {
+  double t = 0;
+  const double* I = nullptr;            // (100) A
+  const double* x = nullptr;            // (100) Hz
+  const double* psi = nullptr;          // (100)
+  const double* D = nullptr;            // (100)
+  const double* F = nullptr;            // (100)
+  const double* place_input = nullptr;  // (100) A, last exploration value during the reward
+  const double* ytilde = nullptr;       // (72)
+  const double* y = nullptr;            // (72) the y of the eligibility (y - y~ = target at the goal)
+};
+
+class Engine {
+ public:
+  explicit Engine(const model::Params& p) : proto_(p) {}
+  virtual ~Engine() = default;
+  Engine(const Engine&) = delete;
+  Engine& operator=(const Engine&) = delete;
+
+  // ---- the protocol
+  Phase phase() const { return proto_.phase(); }
+  const Protocol& protocol() const { return proto_; }
+  std::vector<EngineEvent>& events() { return proto_.events(); }
+  // The replay mechanism's random stream (replay.mechanism = shuffled); not owned.
+  void set_replay_draws(model::replay::Draws* draws) { proto_.set_replay_draws(draws); }
+  // The cells visited since the last psi/eligibility reset, and the plan of the last reward onset.
+  const model::replay::Path& replay_path() const { return proto_.path(); }
+  const model::replay::Plan& replay_plan() const { return proto_.plan(); }
+
+  // ---- transitions, at the engine's time (the protocol's, plus their numerical part)
+  virtual void begin_reward() = 0;  // the goal: the tag, the plan
+  virtual void begin_wall() = 0;    // wall.network = running, or the published wall procedure and hold
+  virtual void end_hold() = 0;      // the manoeuvre's end
+  virtual void reset(const char* why) = 0;  // psi and e reset (a timeout, a robot stuck at the wall)
+  virtual void trial_reset() = 0;           // between trials (trial.reset)
+  // learn.exploration_y = sample: the decision's action values, held as y until the next one.
+  virtual void set_held_y(const double* y) = 0;
+
+  // ---- the decision inputs and the observables, now
+  virtual const double* ytilde() = 0;  // noise-free action means y~ (72)
+  virtual const double* rates() = 0;   // place-cell rates x (100)
+  virtual const Observation& observe() = 0;
+  virtual const double* weights() = 0;      // column-major 72 x 100
+  virtual const double* eligibility() = 0;  // column-major 72 x 100
+  virtual integrate::Stats stats() const = 0;
+  virtual std::string integrator_name() const = 0;
+
+ protected:
+  Protocol proto_;
+};
+
+}  // namespace revreplay::sim
