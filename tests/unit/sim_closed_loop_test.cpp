@@ -131,10 +131,9 @@ TEST(ClosedLoop, TrialsCsvHasTheDocumentedColumns) {
   test::TempDir tmp;
   ASSERT_EQ(test::run_cli("run --out " + tmp.str("o") + " --experiments 1 --trials 2 --body kinematic --integrator euler --quiet"), 0);
   const std::string t = slurp(tmp.str("o/trials.csv"));
-  EXPECT_EQ(t.substr(0, t.find('\n')), experiment::trials_header());
-  EXPECT_EQ(experiment::trials_header().rfind("experiment,trial,time_to_goal_s,timed_out,wall_hits,random_walk_fraction,"
-                                              "mean_action_magnitude,replays", 0),
-            0u);
+  // The columns docs/cli.md documents, written out here (not the writer's own header).
+  EXPECT_EQ(t.substr(0, t.find('\n')), "experiment,trial,time_to_goal_s,timed_out,wall_hits,random_walk_fraction,"
+                                        "mean_action_magnitude,replays,robot_time_s,pinned_s");
   const std::string m = slurp(tmp.str("o/manifest.json"));
   for (const char* k : {"\"git_revision\"", "\"seed\"", "\"config\"", "\"wall_seconds\""}) EXPECT_NE(m.find(k), std::string::npos) << k;
 }
