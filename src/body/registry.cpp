@@ -14,10 +14,7 @@ using Registered = Kind;
 #define REVREPLAY_ENTRY_FN(name) name##_body
 REVREPLAY_BODIES(REVREPLAY_DECLARE_ENTRY)
 
-const Registry<Kind>& registry() {
-  static const Registry<Kind> table("body.model", {REVREPLAY_BODIES(REVREPLAY_LIST_ENTRY)});
-  return table;
-}
+REVREPLAY_DEFINE_REGISTRY("body.model", REVREPLAY_BODIES)
 
 std::unique_ptr<Body> make_body(const std::string& name, const BodyConfig& cfg) {
   return registry().at(registry().index_of(name)).make(cfg);

@@ -65,6 +65,11 @@ class Registry {
 //   #define REVREPLAY_ENTRY_FN(name) name##_body    // `const Kind& ode_body()` in ode_body.cpp
 //   #define REVREPLAY_BODIES(X) X(ode) X(kinematic) // the list: one line per entry
 //   REVREPLAY_BODIES(REVREPLAY_DECLARE_ENTRY)       // declares every entry's function
-//   ... Registry<Kind> table("body.model", {REVREPLAY_BODIES(REVREPLAY_LIST_ENTRY)});
+//   REVREPLAY_DEFINE_REGISTRY("body.model", REVREPLAY_BODIES)  // const Registry<Kind>& registry()
 #define REVREPLAY_DECLARE_ENTRY(name) const Registered& REVREPLAY_ENTRY_FN(name)();
 #define REVREPLAY_LIST_ENTRY(name) ::revreplay::Registry<Registered>::Entry{#name, &REVREPLAY_ENTRY_FN(name)},
+#define REVREPLAY_DEFINE_REGISTRY(key, LIST)                                          \
+  const ::revreplay::Registry<Registered>& registry() {                               \
+    static const ::revreplay::Registry<Registered> table(key, {LIST(REVREPLAY_LIST_ENTRY)}); \
+    return table;                                                                      \
+  }

@@ -14,9 +14,6 @@ using Registered = Kind;
 #define REVREPLAY_ENTRY_FN(name) name##_integrator
 REVREPLAY_INTEGRATORS(REVREPLAY_DECLARE_ENTRY)
 
-const Registry<Kind>& registry() {
-  static const Registry<Kind> table("numerics.integrator", {REVREPLAY_INTEGRATORS(REVREPLAY_LIST_ENTRY)});
-  return table;
-}
+REVREPLAY_DEFINE_REGISTRY("numerics.integrator", REVREPLAY_INTEGRATORS)
 
 }  // namespace revreplay::integrate

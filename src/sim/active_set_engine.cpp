@@ -21,7 +21,6 @@ using model::kPlace;
 using model::kSyn;
 
 namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
 // Offset of the bound witnesses: a weight is clipped when it reaches -1e-12, released when its
 // push exceeds 1e-12; psi is capped at psi_max + 1e-12 (then set to psi_max).
 constexpr double kWitnessOffset = 1e-12;

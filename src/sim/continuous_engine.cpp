@@ -16,7 +16,6 @@ using model::kPlace;
 using model::kSyn;
 
 namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
 // Path samples between two polls of the stop flag (a path sampled over a long gap).
 constexpr long kStopPollSamples = 4096;
 }  // namespace

@@ -40,6 +40,7 @@
 
 #include <array>
 #include <atomic>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -96,6 +97,7 @@ class ContinuousEngine : public Engine {
   void check_finite(const char* where);
 
  protected:
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
   ContinuousEngine(const model::Network& net, const double* W0, const PoseSource& poses);
 
   // ---- what each engine's integrated system adds

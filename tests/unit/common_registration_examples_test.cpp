@@ -159,10 +159,7 @@ using Registered = body::Kind;
 #define TOY_BODIES(X) \
   X(ode)              \
   X(toy)
-const Registry<body::Kind>& registry() {
-  static const Registry<body::Kind> table("body.model", {TOY_BODIES(REVREPLAY_LIST_ENTRY)});
-  return table;
-}
+REVREPLAY_DEFINE_REGISTRY("body.model", TOY_BODIES)
 #undef REVREPLAY_ENTRY_FN
 }  // namespace ex_body
 
@@ -173,10 +170,7 @@ using Registered = integrate::Kind;
 #define TOY_INTEGRATORS(X) \
   X(euler)                 \
   X(toy)
-const Registry<integrate::Kind>& registry() {
-  static const Registry<integrate::Kind> table("numerics.integrator", {TOY_INTEGRATORS(REVREPLAY_LIST_ENTRY)});
-  return table;
-}
+REVREPLAY_DEFINE_REGISTRY("numerics.integrator", TOY_INTEGRATORS)
 #undef REVREPLAY_ENTRY_FN
 }  // namespace ex_integrator
 
@@ -184,10 +178,7 @@ namespace ex_task {
 using Registered = model::task::Kind;
 #define REVREPLAY_ENTRY_FN(name) name##_task
 #define TOY_TASKS(X) X(toy)
-const Registry<model::task::Kind>& registry() {
-  static const Registry<model::task::Kind> table("task.kind", {TOY_TASKS(REVREPLAY_LIST_ENTRY)});
-  return table;
-}
+REVREPLAY_DEFINE_REGISTRY("task.kind", TOY_TASKS)
 #undef REVREPLAY_ENTRY_FN
 }  // namespace ex_task
 
@@ -195,10 +186,7 @@ namespace ex_mechanism {
 using Registered = model::replay::Mechanism;
 #define REVREPLAY_ENTRY_FN(name) name##_mechanism
 #define TOY_MECHANISMS(X) X(toy)
-const Registry<model::replay::Mechanism>& registry() {
-  static const Registry<model::replay::Mechanism> table("replay.mechanism", {TOY_MECHANISMS(REVREPLAY_LIST_ENTRY)});
-  return table;
-}
+REVREPLAY_DEFINE_REGISTRY("replay.mechanism", TOY_MECHANISMS)
 #undef REVREPLAY_ENTRY_FN
 }  // namespace ex_mechanism
 

@@ -12,15 +12,6 @@ using namespace revreplay;
 namespace fs = std::filesystem;
 
 namespace {
-
-using test::slurp;
-using test::spawn;
-using test::split;
-using test::wait_exit;
-
-}  // namespace
-
-namespace {
 void write_sweep(const std::string& path) {
   std::ofstream f(path);
   f << "[sweep]\nname = t\npresets = reference\nexperiments = 6\ntrials = 4\nseed = 3\n"
@@ -36,20 +27,20 @@ TEST(Sweep, ShardsAndResumeGiveTheSameFilesAsOneRun) {
   const std::string base = "sweep --config " + cfg + " --quiet";
   ASSERT_EQ(test::run_cli(base + " --threads 1 --out " + tmp.str("one")), 0);
   // Two shards as separate processes, then merged.
-  const pid_t a = spawn(split(base + " --threads 1 --shard 1/2 --out " + tmp.str("sh1")));
-  const pid_t b = spawn(split(base + " --threads 1 --shard 2/2 --out " + tmp.str("sh2")));
-  ASSERT_EQ(wait_exit(a), 0);
-  ASSERT_EQ(wait_exit(b), 0);
+  const pid_t a = test::spawn(test::split(base + " --threads 1 --shard 1/2 --out " + tmp.str("sh1")));
+  const pid_t b = test::spawn(test::split(base + " --threads 1 --shard 2/2 --out " + tmp.str("sh2")));
+  ASSERT_EQ(test::wait_exit(a), 0);
+  ASSERT_EQ(test::wait_exit(b), 0);
   ASSERT_EQ(test::run_cli("merge --config " + cfg + " --out " + tmp.str("merged") + " " + tmp.str("sh1") + " " + tmp.str("sh2")), 0);
   for (const char* f : {"trials_all.csv", "summary.csv"})
-    EXPECT_EQ(slurp(tmp.str(std::string("merged/") + f)), slurp(tmp.str(std::string("one/") + f))) << f;
+    EXPECT_EQ(test::slurp(tmp.str(std::string("merged/") + f)), test::slurp(tmp.str(std::string("one/") + f))) << f;
   // Threads and an interrupted-then-resumed run give the same bytes too.
   ASSERT_EQ(test::run_cli(base + " --threads 2 --out " + tmp.str("two")), 0);
-  EXPECT_EQ(slurp(tmp.str("two/trials_all.csv")), slurp(tmp.str("one/trials_all.csv")));
+  EXPECT_EQ(test::slurp(tmp.str("two/trials_all.csv")), test::slurp(tmp.str("one/trials_all.csv")));
   for (const auto& e : fs::directory_iterator(tmp.str("two")))
     if (e.is_directory()) fs::remove(e.path() / "parts" / "exp_00003.csv");
   ASSERT_EQ(test::run_cli(base + " --threads 2 --resume --out " + tmp.str("two")), 0);
-  EXPECT_EQ(slurp(tmp.str("two/trials_all.csv")), slurp(tmp.str("one/trials_all.csv")));
+  EXPECT_EQ(test::slurp(tmp.str("two/trials_all.csv")), test::slurp(tmp.str("one/trials_all.csv")));
   // Dry run lists the conditions.
   std::string err;
   EXPECT_EQ(test::run_cli(base + " --dry-run", &err), 0);

@@ -18,12 +18,7 @@ using Registered = Mechanism;
 REVREPLAY_REPLAY_MECHANISMS(REVREPLAY_DECLARE_ENTRY)
 
 namespace {
-
-const Registry<Mechanism>& registry() {
-  static const Registry<Mechanism> table("replay.mechanism", {REVREPLAY_REPLAY_MECHANISMS(REVREPLAY_LIST_ENTRY)});
-  return table;
-}
-
+REVREPLAY_DEFINE_REGISTRY("replay.mechanism", REVREPLAY_REPLAY_MECHANISMS)
 }  // namespace
 
 const std::vector<std::string>& names() { return registry().names(); }

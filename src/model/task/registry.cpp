@@ -15,12 +15,7 @@ using Registered = Kind;
 REVREPLAY_TASKS(REVREPLAY_DECLARE_ENTRY)
 
 namespace {
-
-const Registry<Kind>& registry() {
-  static const Registry<Kind> table("task.kind", {REVREPLAY_TASKS(REVREPLAY_LIST_ENTRY)});
-  return table;
-}
-
+REVREPLAY_DEFINE_REGISTRY("task.kind", REVREPLAY_TASKS)
 }  // namespace
 
 const std::vector<std::string>& names() { return registry().names(); }
