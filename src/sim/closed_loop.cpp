@@ -46,44 +46,84 @@ std::vector<double> initial_weights(const model::Network& net, const ExperimentS
 Rng replay_stream(const ExperimentSpec& spec) { return Rng(spec.seed, {spec.condition, std::uint64_t(spec.index), streams::kReplay}); }
 
 // ------------------------------------------------------------------------------------------
-// Reference protocol: the published 10 ms loop on the published engine (sim/published_engine.hpp),
-// on the counted clock; the trial's rules are the Episode's (sim/episode.hpp).
-class ReferenceLoop {
+// What both clocks share: the experiment's network, streams, body, task and trial rules.
+struct Context {
+  Context(const model::Params& p_, const ExperimentSpec& spec_, ExperimentObserver* obs_, const std::atomic<bool>* stop_)
+      : p(p_), spec(spec_), obs(obs_), stop(stop_), net(p_), W0(initial_weights(net, spec_)), replay_draws(replay_stream(spec_)),
+        starts(spec_.seed, {spec_.shared_condition, std::uint64_t(spec_.index), streams::kStarts}),
+        drng(spec_.seed, {spec_.condition, std::uint64_t(spec_.index), streams::kDecisions}), dm(net, drng),
+        body(make_body(p_, stop_)), task(p_), man(p_), ep(p_, spec_, obs_, task) {}
+  bool stopped() const { return stop_requested(stop); }
+
+  const model::Params& p;
+  const ExperimentSpec& spec;
+  ExperimentObserver* obs;
+  const std::atomic<bool>* stop;
+  const model::Network net;
+  const std::vector<double> W0;
+  ReplayDraws replay_draws;
+  Rng starts, drng;
+  DecisionMaker dm;
+  std::unique_ptr<body::Body> body;
+  const Task task;
+  const Manoeuvre man;
+  Episode ep;
+};
+
+// What the Episode tests (Episode::first), as a clock sees them.
+struct Probe {
+  bool goal = false, timed_out = false, wall = false;
+  bool interrupted = false;  // the stop flag, seen inside the probe
+};
+
+// A clock of the closed loop: how exploration, the reward period and the wall manoeuvre advance
+// the engine and the body. The driver (drive(), below) runs the trials on it.
+class Clock {
  public:
-  ReferenceLoop(const model::Params& p, const ExperimentSpec& spec, ExperimentObserver* obs, const std::atomic<bool>* stop)
-      : p_(p), spec_(spec), obs_(obs), stop_(stop), net_(p), W0_(initial_weights(net_, spec)), eng_(net_, W0_.data()),
-        replay_draws_(replay_stream(spec)),
-        starts_(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), streams::kStarts}),
-        drng_(spec.seed, {spec.condition, std::uint64_t(spec.index), streams::kDecisions}), dm_(net_, drng_),
-        body_(make_body(p, stop)), man_(p), task_(p), ep_(p, spec, obs, task_), dt_(p.dt), rdt_(p.robot_time_per_iteration),
-        decision_dt_(p.decision_clock == model::DecisionClock::robot ? rdt_ : dt_),
-        per_decision_(std::max(1L, std::lround(p.decision_interval / decision_dt_))),
+  virtual ~Clock() = default;
+  virtual Engine& engine() = 0;
+  virtual double now() const = 0;  // the experiment clock (robot seconds)
+  virtual void begin_trial(int trial) = 0;  // after the body's reset and Episode::begin
+  virtual Probe probe() = 0;
+  virtual void explore() = 0;         // none of the tests holds: exploration goes on
+  virtual bool reward_period() = 0;   // false: interrupted
+  virtual bool manoeuvre() = 0;       // false: interrupted
+  virtual const TrialRecord& end_trial() = 0;
+};
+
+// ------------------------------------------------------------------------------------------
+// The counted clock: the published 10 ms loop on the published engine (sim/published_engine.hpp).
+// One iteration (docs/model.md §N8.1): the tests, then the network step on the current pose, a
+// decision when due, the move.
+class CountedClock final : public Clock {
+ public:
+  explicit CountedClock(Context& c)
+      : p_(c.p), spec_(c.spec), obs_(c.obs), stop_(c.stop), net_(c.net), eng_(net_, c.W0.data()), dm_(c.dm), body_(c.body),
+        man_(c.man), task_(c.task), ep_(c.ep), dt_(p_.dt), rdt_(p_.robot_time_per_iteration),
+        decision_dt_(p_.decision_clock == model::DecisionClock::robot ? rdt_ : dt_),
+        per_decision_(std::max(1L, std::lround(p_.decision_interval / decision_dt_))),
         timeout_iters_(std::lround(task_.timeout() / dt_)),
-        sample_mode_(p.exploration_y == model::ExplorationY::sample), poses_(obs && obs->wants_poses()),
-        act_dt_(obs ? obs->activity_interval() : 0.0) {
-    eng_.set_replay_draws(&replay_draws_);
+        sample_mode_(p_.exploration_y == model::ExplorationY::sample), poses_(obs_ && obs_->wants_poses()),
+        act_dt_(obs_ ? obs_->activity_interval() : 0.0) {
+    eng_.set_replay_draws(&c.replay_draws);
   }
 
-  ExperimentResult run() {
-    for (int trial = 1; trial <= spec_.trials; ++trial) {
-      TrialRecord rec;
-      bool done = false;
-      try {
-        done = run_trial(trial, rec);
-      } catch (const Stopped&) {  // (a poll inside a long body step)
-      }
-      if (!done) {
-        res_.interrupted = true;
-        return res_;
-      }
-      eng_.check_finite(trial);
-      eng_.trial_reset();
-      res_.trials.push_back(rec);
-      if (obs_) obs_->trial_done(spec_, rec, W());
-    }
-    res_.simulated_seconds = robot_clock_;
-    res_.W_final.assign(W(), W() + kSyn);
-    return res_;
+  Engine& engine() override { return eng_; }
+  double now() const override { return robot_clock_; }
+  void begin_trial(int) override { t_ = Trial{}; }
+  // The tests at the current pose, before the iteration.
+  Probe probe() override {
+    q_ = body_->pose();
+    eng_.set_time(robot_clock_);
+    return {task_.in_goal(ep_.trial(), q_.x, q_.y), t_.it >= timeout_iters_, body_->sonar() < p_.sonar_threshold, false};
+  }
+  void explore() override { explore_step(t_, q_); }
+  bool reward_period() override { return reward_period(q_); }
+  bool manoeuvre() override { return wall_manoeuvre(); }
+  const TrialRecord& end_trial() override {
+    eng_.check_finite(ep_.trial());
+    eng_.trial_reset();
+    return ep_.finish(double(t_.it) * dt_, t_.robot);
   }
 
  private:
@@ -94,42 +134,7 @@ class ReferenceLoop {
   };
 
   bool stopped() const { return stop_requested(stop_); }
-  const double* W() const { return eng_.stepper().W(); }
   void forward_events() { ep_.forward(eng_.events()); }
-
-  // false when interrupted (the trial is then not finished). The counted clock: one iteration
-  // is the tests (goal, time-out, sonar: Episode::first), then the network step on the current
-  // pose, a decision when due, the move.
-  bool run_trial(int trial, TrialRecord& rec) {
-    const body::Pose s0 = task_.start_pose(trial, starts_);
-    body_->reset(s0);
-    ep_.begin(trial, robot_clock_, s0);
-    ep_.start(dm_, W());
-    Trial t;
-    while (true) {
-      if (stopped()) return false;
-      const body::Pose q = body_->pose();
-      eng_.set_time(robot_clock_);
-      const Episode::Test test = Episode::first(task_.in_goal(trial, q.x, q.y), t.it >= timeout_iters_,
-                                                body_->sonar() < p_.sonar_threshold);
-      if (test == Episode::Test::goal) {
-        if (!reward_period(q)) return false;
-        break;
-      }
-      if (test == Episode::Test::timeout) {
-        ep_.time_out(eng_);
-        break;
-      }
-      if (test == Episode::Test::wall) {
-        if (!ep_.wall(eng_)) break;  // stuck at the wall
-        if (!wall_manoeuvre()) return false;
-        continue;
-      }
-      explore_step(t, q);
-    }
-    rec = ep_.finish(double(t.it) * dt_, t.robot);
-    return true;
-  }
 
   // R = +1 until the stepper ends the period (reset); the robot stands (or drives on, with
   // protocol.reward_motion = driving: the stepper reads no pose in this period).
@@ -230,63 +235,89 @@ class ReferenceLoop {
   const ExperimentSpec& spec_;
   ExperimentObserver* obs_;
   const std::atomic<bool>* stop_;
-  const model::Network net_;
-  const std::vector<double> W0_;
+  const model::Network& net_;
   PublishedEngine eng_;
-  ReplayDraws replay_draws_;
-  Rng starts_, drng_;
-  DecisionMaker dm_;
-  std::unique_ptr<body::Body> body_;
-  const Manoeuvre man_;
-  const Task task_;
-  Episode ep_;
+  DecisionMaker& dm_;
+  std::unique_ptr<body::Body>& body_;
+  const Manoeuvre& man_;
+  const Task& task_;
+  Episode& ep_;
   const double dt_, rdt_, decision_dt_;  // decisions on network-iteration or robot time (protocol.decision_clock)
   const long per_decision_, timeout_iters_;
   const bool sample_mode_, poses_;
   const double act_dt_;
   long act_k_ = 1;
   double robot_clock_ = 0;
-  ExperimentResult res_;
+  Trial t_;
+  body::Pose q_;  // the pose of the current iteration
 };
 
-ExperimentResult run_reference(const model::Params& p, const ExperimentSpec& spec, ExperimentObserver* obs,
-                               const std::atomic<bool>* stop) {
-  ReferenceLoop loop(p, spec, obs, stop);
-  return loop.run();
-}
-
 // ------------------------------------------------------------------------------------------
-// Continuous protocol, on the exact clock: the body runs ahead to the next decision, events are
+// The exact clock (the continuous engines): the body runs ahead to the next decision, events are
 // located on its path (sim/event_finder.hpp), the network is integrated exactly up to them.
-
-class ContinuousLoop {
+class ExactClock final : public Clock {
  public:
-  ContinuousLoop(const model::Params& p, const ExperimentSpec& spec, ExperimentObserver* obs, const std::atomic<bool>* stop)
-      : p_(p), spec_(spec), obs_(obs), stop_(stop), net_(p), W0_(initial_weights(net_, spec)),
-        eng_owner_(make_continuous_engine(net_, W0_.data(), path_)), eng_(*eng_owner_), starts_(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), streams::kStarts}),
-        drng_(spec.seed, {spec.condition, std::uint64_t(spec.index), streams::kDecisions}), dm_(net_, drng_),
-        replay_draws_(replay_stream(spec)), body_(make_body(p, stop)), task_(p),
-        finder_(p, task_, path_, body::registry().at(p.body_model).bounds(body_config(p))), man_(p), ep_(p, spec, obs, task_),
-        act_dt_(obs ? obs->activity_interval() : 0.0) {
-    eng_.set_replay_draws(&replay_draws_);
-    eng_.set_stop(stop);
+  explicit ExactClock(Context& c)
+      : p_(c.p), spec_(c.spec), obs_(c.obs), stop_(c.stop), net_(c.net),
+        eng_owner_(make_continuous_engine(net_, c.W0.data(), path_)), eng_(*eng_owner_), dm_(c.dm), body_(c.body),
+        task_(c.task), finder_(p_, task_, path_, body::registry().at(p_.body_model).bounds(body_config(p_))), man_(c.man),
+        ep_(c.ep), act_dt_(obs_ ? obs_->activity_interval() : 0.0) {
+    eng_.set_replay_draws(&c.replay_draws);
+    eng_.set_stop(stop_);
   }
 
-  ExperimentResult run() {
-    for (int trial = 1; trial <= spec_.trials; ++trial) {
-      bool done = false;
-      try {
-        done = run_trial(trial);
-      } catch (const Stopped&) {  // (a poll inside one long integration or body step)
-      }
-      if (!done) {
-        res_.interrupted = true;
-        break;
-      }
-    }
-    res_.simulated_seconds = t_;
-    res_.W_final.assign(eng_.weights(), eng_.weights() + kSyn);
-    return res_;
+  Engine& engine() override { return eng_; }
+  double now() const override { return t_; }
+  void begin_trial(int trial) override {
+    finder_.set_trial(trial);
+    path_.clear();
+    path_.push(knot_of(t_, *body_));
+    if (trial == 1) eng_.start(t_);
+    else eng_.trial_reset();
+    explore_ = 0;
+    next_decision_ = p_.decision_interval;
+  }
+  // Exploration runs in segments up to the next decision or the time-out; a goal entry or a
+  // sonar crossing located inside one ends it there. The tests are those at the segment's end.
+  Probe probe() override {
+    const int trial = ep_.trial();
+    const double seg_end = std::min(next_decision_, task_.timeout());
+    const double t1 = t_ + (seg_end - explore_);
+    look_ahead(t1, nullptr, 0);
+    const Located ev = finder_.find(t_, t1);
+    const double t_stop = ev.kind == Event::none ? t1 : ev.t;
+    const double seg_start = t_;
+    advance_recording(trial, t_stop, 0);
+    if (stopped()) return {false, false, false, true};
+    record_poses(trial, t_, t_stop, 0);
+    feed_pins(t_, t_stop, [&](double) { return p_.speed; });
+    explore_ += t_stop - t_;
+    t_ = t_stop;
+    forward_events();
+    if (ev.kind != Event::none) roll_back(ev.t);
+    if (t_stop > seg_start + kExploredTol) ep_.explored();
+    return {ev.kind == Event::goal, explore_ >= task_.timeout() - kExploredTol, ev.kind == Event::wall, false};
+  }
+  // The decision at the segment's end.
+  void explore() override {
+    const Decision d = dm_.decide(eng_.ytilde(), body_->pose().theta, explore_);
+    ep_.decide(d);
+    if (ep_.steered()) ep_.steer({t_, explore_, body_->pose(), rates_now(), d.target, d.magnitude, d.random_walk});
+    if (p_.exploration_y == model::ExplorationY::sample) eng_.set_held_y(dm_.y());
+    next_decision_ += p_.decision_interval;
+    path_.trim_before(t_);
+  }
+  bool reward_period() override {
+    goal();
+    return !stopped();  // (mid-reward: the trial is not finished)
+  }
+  bool manoeuvre() override {
+    wall(ep_.trial());
+    return !stopped();
+  }
+  const TrialRecord& end_trial() override {
+    eng_.check_finite(("end of trial " + std::to_string(ep_.trial())).c_str());
+    return ep_.finish(explore_, explore_);
   }
 
  private:
@@ -390,66 +421,6 @@ class ContinuousLoop {
     }
   }
 
-  // Returns false if interrupted. The exact clock: exploration runs in segments up to the next
-  // decision or the time-out; a goal entry or a sonar crossing located inside one ends it there.
-  bool run_trial(int trial) {
-    const body::Pose s0 = task_.start_pose(trial, starts_);
-    body_->reset(s0);
-    finder_.set_trial(trial);
-    ep_.begin(trial, t_, s0);
-    path_.clear();
-    path_.push(knot_of(t_, *body_));
-    if (trial == 1) eng_.start(t_);
-    else eng_.trial_reset();
-    ep_.start(dm_, eng_.weights());
-    double explore = 0, next_decision = p_.decision_interval;
-    while (true) {
-      if (stopped()) return false;
-      const double seg_end = std::min(next_decision, task_.timeout());
-      const double t1 = t_ + (seg_end - explore);
-      look_ahead(t1, nullptr, 0);
-      const Located ev = finder_.find(t_, t1);
-      const double t_stop = ev.kind == Event::none ? t1 : ev.t;
-      const double seg_start = t_;
-      advance_recording(trial, t_stop, 0);
-      if (stopped()) return false;
-      record_poses(trial, t_, t_stop, 0);
-      feed_pins(t_, t_stop, [&](double) { return p_.speed; });
-      explore += t_stop - t_;
-      t_ = t_stop;
-      forward_events();
-      if (ev.kind != Event::none) roll_back(ev.t);
-      if (t_stop > seg_start + kExploredTol) ep_.explored();
-      const Episode::Test test = Episode::first(ev.kind == Event::goal, explore >= task_.timeout() - kExploredTol, ev.kind == Event::wall);
-      if (test == Episode::Test::goal) {
-        goal();
-        if (stopped()) return false;  // mid-reward: the trial is not finished
-        break;
-      }
-      if (test == Episode::Test::timeout) {
-        ep_.time_out(eng_);
-        break;
-      }
-      if (test == Episode::Test::wall) {
-        if (!ep_.wall(eng_)) break;  // stuck at the wall
-        wall(trial);
-        if (stopped()) return false;
-        continue;
-      }
-      const Decision d = dm_.decide(eng_.ytilde(), body_->pose().theta, explore);
-      ep_.decide(d);
-      if (ep_.steered()) ep_.steer({t_, explore, body_->pose(), rates_now(), d.target, d.magnitude, d.random_walk});
-      if (p_.exploration_y == model::ExplorationY::sample) eng_.set_held_y(dm_.y());
-      next_decision += p_.decision_interval;
-      path_.trim_before(t_);
-    }
-    eng_.check_finite(("end of trial " + std::to_string(trial)).c_str());
-    const TrialRecord& rec = ep_.finish(explore, explore);
-    res_.trials.push_back(rec);
-    if (obs_) obs_->trial_done(spec_, rec, eng_.weights());
-    return true;
-  }
-
   void goal() {
     const int trial = ep_.trial();
     ep_.goal(t_, eng_);
@@ -501,27 +472,77 @@ class ContinuousLoop {
   const ExperimentSpec& spec_;
   ExperimentObserver* obs_;
   const std::atomic<bool>* stop_;
-  const model::Network net_;
-  std::vector<double> W0_;
+  const model::Network& net_;
   HermitePath path_;
   std::unique_ptr<ContinuousEngine> eng_owner_;
   ContinuousEngine& eng_;
-  Rng starts_, drng_;
-  DecisionMaker dm_;
-  ReplayDraws replay_draws_;
-  std::unique_ptr<body::Body> body_;
-  Task task_;
+  DecisionMaker& dm_;
+  std::unique_ptr<body::Body>& body_;
+  const Task& task_;
   EventFinder finder_;
-  Manoeuvre man_;
-  Episode ep_;
+  const Manoeuvre& man_;
+  Episode& ep_;
   std::vector<Snap> snaps_;
   double t_ = 0;
+  double explore_ = 0, next_decision_ = 0;  // the trial's exploration clock, its next decision
   double last_pose_t_ = -1;
   double act_dt_ = 0;  // activity interval (0: not recording)
   long act_k_ = 1;     // next sample: act_k_ * act_dt_
   std::array<double, model::kPlace> rates_{};  // rates_now()
-  ExperimentResult res_;
 };
+
+// ------------------------------------------------------------------------------------------
+// The closed loop: the trials of one experiment on a clock, the Episode's rules in its order.
+
+// false when interrupted (the trial is then not finished).
+bool run_trial(Context& c, Clock& clock, int trial) {
+  const body::Pose s0 = c.task.start_pose(trial, c.starts);
+  c.body->reset(s0);
+  c.ep.begin(trial, clock.now(), s0);
+  clock.begin_trial(trial);
+  c.ep.start(c.dm, clock.engine().weights());
+  while (true) {
+    if (c.stopped()) return false;
+    const Probe pr = clock.probe();
+    if (pr.interrupted) return false;
+    switch (Episode::first(pr.goal, pr.timed_out, pr.wall)) {
+      case Episode::Test::goal:
+        return clock.reward_period();
+      case Episode::Test::timeout:
+        c.ep.time_out(clock.engine());
+        return true;
+      case Episode::Test::wall:
+        if (!c.ep.wall(clock.engine())) return true;  // stuck at the wall: given up
+        if (!clock.manoeuvre()) return false;
+        break;
+      case Episode::Test::none:
+        clock.explore();
+        break;
+    }
+  }
+}
+
+ExperimentResult drive(Context& c, Clock& clock) {
+  ExperimentResult res;
+  for (int trial = 1; trial <= c.spec.trials; ++trial) {
+    bool done = false;
+    try {
+      done = run_trial(c, clock, trial);
+    } catch (const Stopped&) {  // (a poll inside one long integration or body step)
+    }
+    if (!done) {
+      res.interrupted = true;
+      break;
+    }
+    const TrialRecord& rec = clock.end_trial();
+    res.trials.push_back(rec);
+    if (c.obs) c.obs->trial_done(c.spec, rec, clock.engine().weights());
+  }
+  res.simulated_seconds = clock.now();
+  const double* W = clock.engine().weights();
+  res.W_final.assign(W, W + kSyn);
+  return res;
+}
 
 }  // namespace
 
@@ -541,10 +562,13 @@ body::BodyConfig body_config(const model::Params& p) {
 
 ExperimentResult run_experiment(const model::Params& p, const ExperimentSpec& spec, ExperimentObserver* obs,
                                 const std::atomic<bool>* stop) {
-  if (model::published_loop(p))
-    return run_reference(p, spec, obs, stop);
-  ContinuousLoop loop(p, spec, obs, stop);
-  return loop.run();
+  Context c(p, spec, obs, stop);
+  if (model::published_loop(p)) {
+    CountedClock clock(c);
+    return drive(c, clock);
+  }
+  ExactClock clock(c);
+  return drive(c, clock);
 }
 
 }  // namespace revreplay::sim

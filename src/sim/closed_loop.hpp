@@ -1,12 +1,12 @@
 // The embodied task (paper "Implementation", docs/model.md §N1, §N8): one experiment = a network
 // with new random weights learning over successive trials to find the hidden goal square.
 //
-// Two protocols, chosen by the integrator:
-//   reference (integrator euler, scheme published): the published 10 ms loop of docs/model.md
+// One loop (closed_loop.cpp: drive) on one of two clocks, chosen by the integrator:
+//   counted (integrator euler, scheme published): the published 10 ms loop of docs/model.md
 //     §N8.1 - goal test, timeout test, sonar test, network step on the current pose, decision if
 //     due, move. The network clock counts 0.01 s per iteration; the body advances
 //     protocol.robot_time_per_iteration per iteration. Trial time = exploration iterations x dt.
-//   continuous (CVODE, or plain Euler): one clock. The body runs ahead to the next decision;
+//   exact (CVODE, or plain Euler): one clock. The body runs ahead to the next decision;
 //     its pose and twist at every physics step make a C^1 Hermite path that drives the network.
 //     Goal entry and the sonar threshold are located exactly on that path (a Lipschitz-bounded
 //     scan, then bisection: no event can be stepped over), the body is rolled back to the event
