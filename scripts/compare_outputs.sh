@@ -4,7 +4,9 @@
 # integrator, --record-trajectory / --record-activity, wall.network=running and sample mode with
 # trial.reset=all. Every output file is compared with cmp but manifest.json and provenance.json
 # (they record the version and git revision), and parts/*.csv are compared without their first
-# line (the hash of that provenance).
+# line (the hash of that provenance). HDF5 files (trace.h5, activity .h5) are compared value for
+# value (scripts/h5_same.py): their bytes differ between two runs of the same binary (the
+# manifest attribute's wall time, the library's object layout).
 #   usage: scripts/compare_outputs.sh NEW_BINARY REF_BINARY [REF_DATA_DIR] [WORK_DIR]
 # Exits 1 if any file differs or is missing on either side.
 set -uo pipefail
@@ -27,6 +29,8 @@ run() {
   for f in $files; do
     if [[ $f == ./parts/* ]]; then  # the first line is the hash of the provenance (version, revision)
       cmp -s <(tail -n +2 "$work/new/$name/$f" 2>/dev/null) <(tail -n +2 "$work/ref/$name/$f" 2>/dev/null) || { echo "DIFF $name: $f"; bad=1; }
+    elif [[ $f == *.h5 ]]; then  # HDF5: the same values and attributes (scripts/h5_same.py), not bytes
+      /usr/bin/python3 "$src/scripts/h5_same.py" "$work/new/$name/$f" "$work/ref/$name/$f" >/dev/null 2>&1 || { echo "DIFF $name: $f"; bad=1; }
     elif ! cmp -s "$work/new/$name/$f" "$work/ref/$name/$f"; then echo "DIFF $name: $f"; bad=1; fi
   done
   [ $bad = 0 ] && echo "same $name ($(echo "$files" | wc -w) files)" || fail=1
@@ -52,6 +56,7 @@ run paper_kin_euler_wallrun $R --preset paper --body kinematic --integrator eule
 run ref_kin_pub_sample_all  $R --body kinematic --integrator euler --set learn.exploration_y=sample --set trial.reset=all --record-trajectory
 run ref_kin_cvode_sample_all $R --body kinematic --set learn.exploration_y=sample --set trial.reset=all --record-activity
 run paper_ode_euler         $R --preset paper --integrator euler --record-trajectory
+run ref_kin_pub_act_h5      $R --body kinematic --integrator euler --record-activity --format hdf5
 
 T="trace --snapshot-at 1,5"
 run tr_ref_pub       $T --trajectory "$traj/winding_two_goals.csv" --integrator euler
@@ -62,6 +67,14 @@ run tr_shuffled      $T --trajectory "$traj/winding_two_goals.csv" --set replay.
 run tr_forward_pub   $T --trajectory "$traj/winding_two_goals.csv" --integrator euler --set replay.mechanism=forward
 run tr_sample_pub    $T --trajectory "$traj/winding_two_goals.csv" --integrator euler --set learn.exploration_y=sample
 run tr_sample_cvode  $T --trajectory "$traj/winding_two_goals.csv" --set learn.exploration_y=sample --set wall.network=running
+# A recorded closed-loop trajectory (goals, walls, new starts) as a trace: the reward column's -1
+# rows (the wall procedure) and pose jumps. Made by the reference binary, first 3,000 rows.
+rec=$work/recorded.csv
+{ echo "t,x,y,theta,reward"; tail -n +2 "$work/ref/ref_kin_pub_act/trajectories/exp_00000.csv" | head -n 3000 | cut -d, -f2-; } >"$rec"
+run tr_recorded_pub   $T --trajectory "$rec" --integrator euler
+run tr_recorded_cvode $T --trajectory "$rec"
+run tr_recorded_plain $T --trajectory "$rec" --preset paper --integrator euler --set wall.network=running
+run tr_recorded_h5    $T --trajectory "$rec" --format hdf5
 run tr_golden_pub    $T --trajectory "$src/tests/golden/data/trajectory.csv" --weights "$src/tests/golden/data/weights.csv" --integrator euler
 
 echo "$n configurations; $([ $fail = 0 ] && echo 'all byte-identical' || echo 'DIFFERENCES')"

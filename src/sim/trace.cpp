@@ -23,6 +23,7 @@ using model::kSyn;
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr std::size_t kStopPollRows = 1024;  // published rows between two polls of the stop flag (a power of two)
 
 double eps_of(double t) { return 1e-9 * std::max(1.0, std::fabs(t)); }
 
@@ -47,31 +48,76 @@ struct Snapshots {
   }
 };
 
+// What both of the trace's clocks share (the counted one: a published iteration per row; the
+// exact one: the continuous engines to every switch): the streams, the engine's events to the
+// sink, the samples and snapshots through the Engine interface, and learn.exploration_y =
+// sample's decisions with their clock's restart when a reward period ends.
+class TraceDriver {
+ public:
+  TraceDriver(const model::Network& net, const TraceSpec& spec, TraceSink& sink, Engine& eng)
+      : sink_(sink), eng_(eng), snaps_(spec.snapshot_times), replay_draws_(Rng(spec.seed, {streams::kTraceReplay})),
+        rng_(spec.seed, {streams::kTraceDecisions}), dm_(net, rng_) {
+    eng_.set_replay_draws(&replay_draws_);
+  }
+
+  // The engine's events (its protocol's log) to the sink, then cleared.
+  void forward_events() {
+    for (const EngineEvent& ev : eng_.events()) sink_.event(ev.t, ev.name);
+    eng_.events().clear();
+  }
+  // A new decision clock (the start, the end of a reward period): no walk change yet.
+  void restart_decisions(double heading) { dm_.start_trial(heading); }
+  // A decision of learn.exploration_y = sample on the y~ now; the engine holds its y.
+  void decide(double heading, double clock) {
+    dm_.decide(eng_.ytilde(), heading, clock);
+    eng_.set_held_y(dm_.y());
+  }
+  // The observation now as a sample, then the snapshots due (next_sample: the earliest time a
+  // later sample can have, inf after the last one).
+  void sample(double next_sample, TraceResult& res) {
+    const Observation& o = eng_.observe();
+    sink_.sample(o);
+    ++res.samples;
+    snaps_.after_sample(o.t, next_sample, [&](std::size_t idx, double ts) {
+      const double* W = eng_.weights();  // (brings the closed-form columns up to date)
+      sink_.snapshot(idx, ts, W, eng_.eligibility());
+    });
+  }
+  void finish(TraceResult& res) {
+    const double* W = eng_.weights();
+    res.W_final.assign(W, W + kSyn);
+    const double* e = eng_.eligibility();
+    res.e_final.assign(e, e + kSyn);
+  }
+
+ private:
+  TraceSink& sink_;
+  Engine& eng_;
+  Snapshots snaps_;
+  ReplayDraws replay_draws_;
+  Rng rng_;
+  DecisionMaker dm_;
+};
+
 TraceResult run_published(const model::Network& net, const std::vector<TrajectoryRow>& rows, const double* W0,
                           const TraceSpec& spec, TraceSink& sink) {
   const model::Params& p = net.params();
   PublishedEngine eng(net, W0);
-  const model::PublishedStepper& st = eng.stepper();
-  ReplayDraws replay_draws(Rng(spec.seed, {streams::kTraceReplay}));
-  eng.set_replay_draws(&replay_draws);
-  Rng rng(spec.seed, {streams::kTraceDecisions});
-  DecisionMaker dm(net, rng);
+  TraceDriver drv(net, spec, sink, eng);
   const bool sample_mode = p.exploration_y == model::ExplorationY::sample;
   const long per_decision = std::max(1L, std::lround(p.decision_interval / p.dt));
   long explore_iters = 0;
-  dm.start_trial(rows.front().theta);
+  drv.restart_decisions(rows.front().theta);
 
   TraceResult res;
-  res.integrator = "euler-published";
-  Snapshots snaps(spec.snapshot_times);
-  std::vector<double> e(kSyn);
+  res.integrator = eng.integrator_name();
   const double t0 = rows.front().t;
   long k = 0;  // next sample index: s_k = t0 + k sample_dt
   int prev_reward = 0;
   double clock = now();
   bool clock_reward = false;
   for (std::size_t n = 0; n < rows.size(); ++n) {
-    if (spec.stop && (n & 1023) == 0 && spec.stop->load(std::memory_order_relaxed)) {
+    if ((n & (kStopPollRows - 1)) == 0 && stop_requested(spec.stop)) {
       res.interrupted = true;
       return res;
     }
@@ -86,8 +132,7 @@ TraceResult run_published(const model::Network& net, const std::vector<Trajector
     const long periods = eng.protocol().periods();
     eng.row(r.t, r.x, r.y, r.theta, r.reward);
     const bool reset = eng.protocol().periods() != periods;  // a reward period ended
-    for (const EngineEvent& ev : eng.events()) sink.event(ev.t, ev.name);
-    eng.events().clear();
+    drv.forward_events();
     if (n > 0) {
       const double h = r.t - rows[n - 1].t;
       (prev_reward != 0 ? res.reward_seconds : res.explore_seconds) += h;
@@ -96,31 +141,20 @@ TraceResult run_published(const model::Network& net, const std::vector<Trajector
     // Decision after the network step, on the y~ just computed (docs/model.md §N8.1).
     if (r.reward == 0 && eng.phase() == Phase::explore) {
       ++explore_iters;
-      if (sample_mode && explore_iters % per_decision == 0) {
-        dm.decide(st.ytilde(), r.theta, explore_iters * p.dt);
-        eng.set_held_y(dm.y());
-      }
+      if (sample_mode && explore_iters % per_decision == 0) drv.decide(r.theta, explore_iters * p.dt);
     }
     if (reset) {
       explore_iters = 0;
-      dm.start_trial(r.theta);
+      drv.restart_decisions(r.theta);
     }
     // Samples: row n is recorded when it reaches the next sample time.
     if (r.t >= t0 + double(k) * spec.sample_dt - eps_of(r.t)) {
-      sink.sample({r.t, st.I(), st.x(), st.psi(), st.D(), st.F(), st.place_input(), st.ytilde(), st.y()});
-      ++res.samples;
       while (t0 + double(k) * spec.sample_dt <= r.t + eps_of(r.t)) ++k;
-      const double next = n + 1 < rows.size() ? std::max(rows[n + 1].t, t0 + double(k) * spec.sample_dt) : kInf;
-      snaps.after_sample(r.t, next, [&](std::size_t idx, double ts) {
-        st.eligibility(e.data());
-        sink.snapshot(idx, ts, st.W(), e.data());
-      });
+      drv.sample(n + 1 < rows.size() ? std::max(rows[n + 1].t, t0 + double(k) * spec.sample_dt) : kInf, res);
     }
   }
   (clock_reward ? res.reward_wall : res.explore_wall) += now() - clock;
-  res.W_final.assign(st.W(), st.W() + kSyn);
-  res.e_final.assign(kSyn, 0.0);
-  st.eligibility(res.e_final.data());
+  drv.finish(res);
   res.stats.steps = long(rows.size());
   res.stats.rhs_evals = long(rows.size());
   return res;
@@ -134,11 +168,8 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
   const std::unique_ptr<ContinuousEngine> owner = make_continuous_engine(net, W0, path);
   ContinuousEngine& eng = *owner;
   eng.set_stop(spec.stop);
-  ReplayDraws replay_draws(Rng(spec.seed, {streams::kTraceReplay}));
-  eng.set_replay_draws(&replay_draws);
+  TraceDriver drv(net, spec, sink, eng);
   std::size_t next_jump = 0;
-  Rng rng(spec.seed, {streams::kTraceDecisions});
-  DecisionMaker dm(net, rng);
   const bool sample_mode = p.exploration_y == model::ExplorationY::sample;
 
   // Rows where the reward column changes.
@@ -149,14 +180,9 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
   int column = rows.front().reward;
 
   const double t0 = rows.front().t, t_end = rows.back().t;
-  std::size_t logged = 0;
-  auto flush_events = [&] {
-    auto& ev = eng.events();
-    for (; logged < ev.size(); ++logged) sink.event(ev[logged].t, ev[logged].name);
-  };
   double explore_clock = 0;  // exploration time of the current trial (decisions)
   double next_decision = sample_mode ? p.decision_interval : kInf;
-  dm.start_trial(rows.front().theta);
+  drv.restart_decisions(rows.front().theta);
 
   eng.start(t0);
   auto apply_column = [&](int reward) { eng.apply_signal(reward); };
@@ -164,11 +190,10 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
 
   TraceResult res;
   res.integrator = eng.integrator_name();
-  Snapshots snaps(spec.snapshot_times);
   long k = 0;
   double t = t0;
   while (true) {
-    if (spec.stop && spec.stop->load(std::memory_order_relaxed)) {
+    if (stop_requested(spec.stop)) {
       res.interrupted = true;
       return res;
     }
@@ -193,13 +218,13 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
         // outlast the reset start a new reward period.
         explore_clock = 0;
         next_decision = p.decision_interval;
-        dm.start_trial(path.pose_at(t).theta);
+        drv.restart_decisions(path.pose_at(t).theta);
         // The column's value at t itself (a change may fall exactly on the reset).
         while (next_change < changes.size() && rows[changes[next_change]].t <= t + eps_of(t))
           column = rows[changes[next_change++]].reward;
         apply_column(column);
       }
-      flush_events();
+      drv.forward_events();
       continue;
     }
     const double e = eps_of(t);
@@ -213,27 +238,19 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
       apply_column(column);
     }
     if (sample_mode && exploring && explore_clock >= next_decision - e) {
-      dm.decide(eng.ytilde(), path.pose_at(t).theta, explore_clock);
-      eng.set_held_y(dm.y());
+      drv.decide(path.pose_at(t).theta, explore_clock);
       next_decision += p.decision_interval;
     }
-    flush_events();
+    drv.forward_events();
     if (std::fabs(t - t_sample) <= e) {
-      const Observation& o = eng.observe();
-      sink.sample({t, o.I, o.x, o.psi, o.D, o.F, o.place_input, o.ytilde, o.y});
-      ++res.samples;
       ++k;
       const double next = t0 + double(k) * spec.sample_dt;
-      snaps.after_sample(t, next <= t_end + eps_of(t_end) ? next : kInf, [&](std::size_t idx, double tsnap) {
-        const double* W = eng.weights();  // (brings the closed-form columns up to date)
-        sink.snapshot(idx, tsnap, W, eng.eligibility());
-      });
+      drv.sample(next <= t_end + eps_of(t_end) ? next : kInf, res);
     }
     if (t >= t_end - eps_of(t_end) && t0 + double(k) * spec.sample_dt > t_end + eps_of(t_end)) break;
   }
   eng.check_finite("end of trace");
-  res.W_final.assign(eng.weights(), eng.weights() + kSyn);
-  res.e_final.assign(eng.eligibility(), eng.eligibility() + kSyn);
+  drv.finish(res);
   res.stats = eng.stats();
   res.pose_jumps = long(tp.jumps.size());
   return res;

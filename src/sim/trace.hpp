@@ -21,6 +21,7 @@
 
 #include "integrate/integrator.hpp"
 #include "model/network.hpp"
+#include "sim/engine.hpp"
 #include "sim/pose_source.hpp"
 
 namespace revreplay::sim {
@@ -32,10 +33,8 @@ struct TrajectoryRow {
   int reward = 0;
 };
 
-struct TraceSample {
-  double t;
-  const double *I, *x, *psi, *D, *F, *place_input, *ytilde, *y;
-};
+// A sample is the engine's observation (sim/engine.hpp) at the sample time.
+using TraceSample = Observation;
 
 class TraceSink {
  public:
