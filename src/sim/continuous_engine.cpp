@@ -31,16 +31,7 @@ ContinuousEngine::ContinuousEngine(const model::Network& net, const double* W0, 
 ContinuousEngine::~ContinuousEngine() = default;
 
 integrate::Options solver_options(const model::Params& p) {
-  integrate::Options o;
-  o.method = p.method;
-  o.precond = p.precond;
-  o.rtol = p.rtol;
-  o.atol = p.atol;
-  o.max_step = p.max_step;
-  o.max_steps = p.max_steps;
-  o.max_order = p.max_order;
-  o.dt = p.dt;
-  return o;
+  return {p.method, p.precond, p.rtol, p.atol, p.max_step, p.max_steps, p.max_order, p.dt};  // (Options' field order)
 }
 
 std::unique_ptr<ContinuousEngine> make_continuous_engine(const model::Network& net, const double* W0, const PoseSource& poses) {
@@ -192,10 +183,7 @@ void ContinuousEngine::process_internal() {
 }
 
 const double* ContinuousEngine::segment_input() {
-  const int cell = proto_.plan()[proto_.segment()].cell;
-  if (cell == model::replay::kOnsetPose) return injection_.data();
-  net_.place_input(net_.centre_x(cell), net_.centre_y(cell), cell_input_.data());
-  return cell_input_.data();
+  return segment_place_input(net_, proto_.plan()[proto_.segment()], injection_.data(), cell_input_.data());
 }
 
 void ContinuousEngine::begin_wall() {
@@ -224,13 +212,6 @@ void ContinuousEngine::end_hold() {
   proto_.end_hold(t_);
   apply_drive();
   restart();
-}
-
-void ContinuousEngine::apply_signal(int reward) {
-  const SignalActions a = proto_.on_signal(reward);
-  if (a.end_hold) end_hold();
-  if (a.begin_wall) begin_wall();
-  if (a.begin_reward) begin_reward();
 }
 
 void ContinuousEngine::reset(const char* why) {

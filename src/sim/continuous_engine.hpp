@@ -73,8 +73,6 @@ class ContinuousEngine : public Engine {
   void begin_reward() override;
   void begin_wall() override;
   void end_hold() override;
-  // The transitions a reward signal asks for (Protocol::on_signal; a trajectory's reward column).
-  void apply_signal(int reward);
   void reset(const char* why) override;
   void trial_reset() override;
   void set_held_y(const double* y) override;  // learn.exploration_y = sample: the decision's action values

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "integrate/integrator.hpp"
+#include "model/network.hpp"
 #include "model/params.hpp"
 #include "model/replay/mechanism.hpp"
 #include "sim/protocol.hpp"
@@ -67,6 +68,14 @@ class Engine {
   virtual void trial_reset() = 0;           // between trials (trial.reset)
   // learn.exploration_y = sample: the decision's action values, held as y until the next one.
   virtual void set_held_y(const double* y) = 0;
+  // The transitions a reward signal asks for (Protocol::on_signal: a trajectory's reward column,
+  // +1 at the goal, -1 at a wall, 0 exploring), in the protocol's order.
+  void apply_signal(int reward) {
+    const SignalActions a = proto_.on_signal(reward);
+    if (a.end_hold) end_hold();
+    if (a.begin_wall) begin_wall();
+    if (a.begin_reward) begin_reward();
+  }
 
   // ---- the decision inputs and the observables, now
   virtual const double* ytilde() = 0;  // noise-free action means y~ (72)
@@ -80,5 +89,14 @@ class Engine {
  protected:
   Protocol proto_;
 };
+
+// The place input plan segment `s` injects: the onset pose's (`onset`), or the field centre's of
+// its cell (computed into `buf`, 100 values).
+inline const double* segment_place_input(const model::Network& net, const model::replay::Segment& s, const double* onset,
+                                         double* buf) {
+  if (s.cell == model::replay::kOnsetPose) return onset;
+  net.place_input(net.centre_x(s.cell), net.centre_y(s.cell), buf);
+  return buf;
+}
 
 }  // namespace revreplay::sim

@@ -27,10 +27,10 @@ void PublishedEngine::begin_reward() {
 // stepper's place input, which the reward period does not update) or a field centre's.
 const double* PublishedEngine::injection(int segment) {
   if (segment < 0) return nullptr;
-  const int cell = proto_.plan()[segment].cell;
-  if (cell == model::replay::kOnsetPose) return st_.place_input();
-  if (input_seg_ != segment) {
-    net_.place_input(net_.centre_x(cell), net_.centre_y(cell), cell_input_.data());
+  const model::replay::Segment& s = proto_.plan()[segment];
+  if (s.cell == model::replay::kOnsetPose) return st_.place_input();
+  if (input_seg_ != segment) {  // (a field centre's input: computed once per segment)
+    segment_place_input(net_, s, st_.place_input(), cell_input_.data());
     input_seg_ = segment;
   }
   return cell_input_.data();
@@ -74,11 +74,8 @@ void PublishedEngine::set_held_y(const double* y) { std::copy(y, y + model::kAct
 
 void PublishedEngine::row(double t, double px, double py, double theta, int reward) {
   t_ = t;
-  const SignalActions a = proto_.on_signal(reward);
-  if (a.begin_wall) begin_wall();
-  if (reward < 0) return;
-  if (a.end_hold) end_hold();
-  if (a.begin_reward) begin_reward();
+  apply_signal(reward);
+  if (reward < 0) return;  // the network is frozen at the wall
   if (reward > 0) reward_iteration();
   else explore(px, py, theta);
 }
