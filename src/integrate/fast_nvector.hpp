@@ -10,7 +10,7 @@
 // Resizable: each vector owns `capacity` values, and every clone of a vector shares one
 // SharedLength. The integrator sets `n` (and the divisor of the weighted RMS norm) before
 // CVodeReInit, and every vector CVODE and its solvers hold follows. This is how the active-set
-// network integrates only the columns that move (sim/network_engine.hpp).
+// network integrates only the columns that move (sim/active_set_engine.cpp).
 #pragma once
 
 #include <sundials/sundials_nvector.h>
@@ -20,7 +20,6 @@ namespace revreplay::integrate {
 struct SharedLength {
   sunindextype n = 0;    // current length
   sunindextype cap = 0;  // allocated length of every vector
-  double norm_n = 1;     // divisor of the weighted RMS norm (the length, unless told otherwise)
 };
 
 // A new vector of `shared->cap` values (zeroed) whose length is shared->n. `shared` must outlive

@@ -11,7 +11,9 @@
 #include <numbers>
 #include <sstream>
 
+#include "body/registry.hpp"
 #include "common/errors.hpp"
+#include "integrate/registry.hpp"
 #include "model/replay/mechanism.hpp"
 #include "model/task/kind.hpp"
 
@@ -161,18 +163,16 @@ std::vector<ParamSpec> build_table() {
       real(&P::sonar_offset, "body.sonar_offset", 0.15, "m", 0, 10, false, "nose sonar ahead of the wheel axle (assumption)"),
       real(&P::sonar_max, "body.sonar_max", 1.0, "m", 0, 100, true, "sonar maximum range"),
       real(&P::physics_dt, "body.physics_dt", 0.01, "s", 0, 1, true, "rigid-body physics step (ODE body; 10 ms chosen by measurement, docs/body.md)"),
-      choice(&P::body_model, "body.model", BodyModel::ode, {"ode", "kinematic"},
-             "robot body: Open Dynamics Engine MiRo-e (default) or a kinematic unicycle (fast sweeps)"),
+      choice(&P::body_model, "body.model", 0, body::registry().names(), body::documentation()),
       choice(&P::wall_contact, "body.wall_contact", WallContact::disc, {"disc", "box"},
              "ODE body: the geometry that touches the arena wall, the footprint disc (default) or the 0.40 x 0.16 m chassis box (a sensitivity test; docs/body.md)"),
       // ---- numerics
-      choice(&P::integrator, "numerics.integrator", Integrator::cvode, {"cvode", "euler"},
-             "CVODE (variable step, default) or fixed-step Euler"),
+      choice(&P::integrator, "numerics.integrator", 0, integrate::registry().names(), integrate::documentation()),
       choice(&P::euler_scheme, "numerics.euler_scheme", EulerScheme::published, {"published", "plain"},
              "Euler: the published stepper (docs/model.md §N3) or plain explicit Euler on the right-hand side"),
-      choice(&P::method, "numerics.method", Method::adams, {"adams", "bdf"},
+      choice(&P::method, "numerics.method", integrate::Method::adams, {"adams", "bdf"},
              "CVODE method: Adams + fixed-point iteration, or BDF + matrix-free SPGMR"),
-      choice(&P::precond, "numerics.precond", Precond::none, {"none", "jacobi"}, "BDF/SPGMR preconditioner"),
+      choice(&P::precond, "numerics.precond", integrate::Precond::none, {"none", "jacobi"}, "BDF/SPGMR preconditioner"),
       real(&P::dt, "numerics.dt", 0.01, "s", 0, 1, true, "Euler step"),
       real(&P::rtol, "numerics.rtol", 1e-6, "", 0, 1, true, "CVODE relative tolerance"),
       real(&P::atol, "numerics.atol", 1e-8, "", 0, 1, true, "CVODE absolute tolerance (all components)"),
@@ -266,6 +266,10 @@ double parse_value(const ParamSpec& spec, const std::string& raw, const std::str
   return v;
 }
 
+bool published_loop(const Params& p) {
+  return integrate::registry().at(p.integrator).published_scheme() && p.euler_scheme == EulerScheme::published;
+}
+
 void validate(const Params& p) {
   auto fail = [](const std::string& m) { throw InputError("inconsistent parameters: " + m); };
   if (p.psi_max < p.psi_ss) fail("psi.max (" + num(p.psi_max) + ") must be >= psi.ss (" + num(p.psi_ss) + ")");
@@ -273,19 +277,19 @@ void validate(const Params& p) {
   if (p.speed > p.max_wheel_speed) fail("robot.speed exceeds body.max_wheel_speed");
   replay::mechanism(p).validate(p);
   if (p.wall_turn_until < p.backup_time) fail("wall.turn_until must be >= wall.backup_time");
-  const bool published_loop = p.integrator == Integrator::euler && p.euler_scheme == EulerScheme::published;
+  const bool published = published_loop(p);
   // The published stepper has neither of these (they would be silently ignored).
-  if (published_loop && p.wall_network == WallNetwork::running)
+  if (published && p.wall_network == WallNetwork::running)
     fail("wall.network = running needs the continuous model (numerics.integrator = cvode, or euler with numerics.euler_scheme = plain): the published loop has only the frozen wall procedure");
-  if (published_loop && p.inhibition)
+  if (published && p.inhibition)
     fail("inhibition.enabled = true needs the continuous model (numerics.integrator = cvode, or euler with numerics.euler_scheme = plain): the published stepper has no global inhibition");
-  if (!published_loop && p.decision_clock != DecisionClock::iterations)
+  if (!published && p.decision_clock != DecisionClock::iterations)
     fail("protocol.decision_clock = robot applies to the published loop only (numerics.integrator = euler, numerics.euler_scheme = published); the continuous protocol has one clock");
-  if (!published_loop && p.reward_motion != RewardMotion::stopped)
+  if (!published && p.reward_motion != RewardMotion::stopped)
     fail("protocol.reward_motion = driving applies to the published loop only (numerics.integrator = euler, numerics.euler_scheme = published)");
   // The fixed step against the protocol's clock: every decision and reward period gets a step,
   // and a trial's time-out is a countable number of steps (1e-300 s would be 1e302 of them).
-  if (p.integrator == Integrator::euler) {
+  if (integrate::registry().at(p.integrator).fixed_step()) {
     if (p.dt > p.decision_interval)
       fail("numerics.dt (" + num(p.dt) + " s) exceeds decision.interval (" + num(p.decision_interval) +
            " s): the Euler loop would decide less often than asked");
@@ -296,11 +300,12 @@ void validate(const Params& p) {
       fail("numerics.dt = " + num(p.dt) + " s gives " + num(steps) + " steps per trial time-out (trial.timeout = " +
            num(p.timeout) + " s), more than " + num(kMaxStepsPerTrial) + "; use numerics.dt >= " +
            num(p.timeout / kMaxStepsPerTrial));
-    if (published_loop && p.decision_clock == DecisionClock::robot && !(p.decision_interval / p.robot_time_per_iteration <= kMaxStepsPerTrial))
+    if (published && p.decision_clock == DecisionClock::robot && !(p.decision_interval / p.robot_time_per_iteration <= kMaxStepsPerTrial))
       fail("decision.interval / protocol.robot_time_per_iteration is more than " + num(kMaxStepsPerTrial) + " iterations");
   }
-  if (p.body_model != BodyModel::ode && p.wall_contact != WallContact::disc)
-    fail("body.wall_contact = box needs body.model = ode (the kinematic body's footprint is a disc)");
+  if (!body::registry().at(p.body_model).box_contact() && p.wall_contact != WallContact::disc)
+    fail("body.wall_contact = box needs body.model = ode (the " + body::registry().names()[std::size_t(p.body_model)] +
+         " body's footprint is a disc)");
   task::kind(p).validate(p);
 }
 

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "integrate/integrator.hpp"
+
 namespace revreplay::model {
 
 inline constexpr int kPlace = 100;   // place cells (10 x 10 grid)
@@ -49,10 +51,6 @@ enum class DecisionClock { iterations, robot };
 enum class RewardMotion { stopped, driving };
 // ODE body: what touches the arena wall, the footprint disc (default) or the chassis box.
 enum class WallContact { disc, box };
-enum class Integrator { cvode, euler };
-enum class BodyModel { ode, kinematic };
-enum class Method { adams, bdf };
-enum class Precond { none, jacobi };
 
 struct Params {
   // --- place cells (Table 1) ---
@@ -97,13 +95,13 @@ struct Params {
   // --- robot body (MiRo-e) ---
   double body_mass, wheel_track, wheel_diameter, max_wheel_speed, sonar_offset, sonar_max;
   double physics_dt;
-  BodyModel body_model;
+  int body_model;  // index into body/registry.cpp's list (body.model)
   WallContact wall_contact;
   // --- numerics ---
-  Integrator integrator;
+  int integrator;  // index into integrate/registry.cpp's list (numerics.integrator)
   EulerScheme euler_scheme;
-  Method method;
-  Precond precond;
+  integrate::Method method;
+  integrate::Precond precond;
   double dt, rtol, atol, max_step;
   int max_steps, max_order;
 };
@@ -136,6 +134,10 @@ std::string allowed_text(const ParamSpec& spec);
 // Parse `text` for `spec` into a numeric value (choice index, 0/1, number), checking the range.
 // Throws revreplay::InputError naming `where`, the key, the value and the allowed range.
 double parse_value(const ParamSpec& spec, const std::string& text, const std::string& where);
+
+// The published 10 ms loop (docs/model.md §N3, §N8): numerics.integrator = euler with
+// numerics.euler_scheme = published. Everything that asks "is this the published loop?" asks this.
+bool published_loop(const Params& p);
 
 // Checks that need more than one parameter (e.g. start box inside the arena). Throws InputError.
 void validate(const Params& p);

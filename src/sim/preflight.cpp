@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "body/body.hpp"
+#include "body/registry.hpp"
 #include "common/errors.hpp"
 #include "sim/closed_loop.hpp"
 #include "sim/task.hpp"
@@ -31,10 +31,10 @@ std::string point(double x, double y) { return "(" + num(x) + ", " + num(y) + ")
 
 void preflight(const model::Params& p) {
   const body::BodyConfig cfg = body_config(p);
-  const char* name = p.body_model == model::BodyModel::ode ? "ode" : "kinematic";
+  const std::string name = body::registry().names()[std::size_t(p.body_model)];
   std::unique_ptr<body::Body> b;
   try {
-    b = p.body_model == model::BodyModel::ode ? body::make_ode_body(cfg) : body::make_kinematic_body(cfg);
+    b = body::registry().at(p.body_model).make(cfg);
   } catch (const InputError& e) {
     throw InputError(std::string("inconsistent parameters: ") + e.what());
   }
@@ -64,7 +64,7 @@ void preflight(const model::Params& p) {
 
 std::string preflight_key(const model::Params& p) {
   const body::BodyConfig c = body_config(p);
-  std::string key = std::to_string(int(p.body_model));
+  std::string key = std::to_string(p.body_model);
   for (long v : {long(p.task_kind), long(p.goal_move_after), long(c.box_contact)}) {
     key += ',';
     key += std::to_string(v);
