@@ -300,6 +300,28 @@ TEST(Commit, AnimateStopsItsChildAndPromisesOnlyWhatIsThere) {
   unsetenv("REVREPLAY_PYTHON");
 }
 
+TEST(Commit, ASignalIsHonouredWithinASecondWhereverTheTimeGoes) {
+  // Through the real handler: a trace whose rows are 1e9 s apart (one long integration) and a run
+  // whose ODE body takes 1e7 substeps per control period (sim_stop_test measures the flag alone).
+  test::TempDir tmp;
+  write_file(tmp.str("gap.csv"), "t,x,y,theta,reward\n0,-0.7,0,0,0\n1e9,-0.7,0,0,0\n");
+  const std::vector<std::string> cmds = {
+      "trace --trajectory " + tmp.str("gap.csv") + " --sample-dt 1e8 --out " + tmp.str("t1"),
+      "trace --trajectory " + tmp.str("gap.csv") + " --sample-dt 1e8 --integrator euler --preset paper --out " + tmp.str("t2"),
+      "run --experiments 1 --trials 1 --body ode --integrator euler --set body.physics_dt=1e-9 --quiet --out " + tmp.str("r1"),
+      "run --experiments 1 --trials 1 --body ode --integrator cvode --set body.physics_dt=1e-9 --quiet --out " + tmp.str("r2")};
+  for (const std::string& cmd : cmds) {
+    const pid_t pid = test::spawn(test::split(cmd));
+    std::this_thread::sleep_for(std::chrono::milliseconds(700));  // well into the work
+    const auto t0 = std::chrono::steady_clock::now();
+    kill(pid, SIGTERM);
+    EXPECT_EQ(test::wait_exit(pid), 128 + SIGTERM) << cmd;
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0) << cmd;
+  }
+  EXPECT_FALSE(fs::exists(tmp.str("t1")));
+  EXPECT_FALSE(fs::exists(tmp.str("t2")));
+}
+
 // =============================================================================================
 // Exact repetition.
 
