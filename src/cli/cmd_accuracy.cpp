@@ -5,6 +5,7 @@
 
 #include "cli/common.hpp"
 #include "common/errors.hpp"
+#include "common/number.hpp"
 #include "experiment/accuracy.hpp"
 #include "io/csv.hpp"
 #include "io/manifest.hpp"
@@ -44,9 +45,9 @@ experiment::AccuracySpec accuracy_spec(const po::variables_map& vm) {
   spec.ref_rtol = vm["reference-rtol"].as<double>();
   spec.check_rtol = spec.ref_rtol / 10;
   for (double d : spec.dts)
-    if (!(d > 0 && d <= 1)) throw InputError("--dts value " + std::to_string(d) + " must be in (0, 1]");
+    if (!(d > 0 && d <= 1)) throw InputError("--dts value " + number_fixed(d) + " must be in (0, 1]");
   for (double r : spec.rtols)
-    if (!(r > 0 && r < 1)) throw InputError("--rtols value " + std::to_string(r) + " must be in (0, 1)");
+    if (!(r > 0 && r < 1)) throw InputError("--rtols value " + number_fixed(r) + " must be in (0, 1)");
   if (!(spec.ref_rtol > 0 && spec.ref_rtol < 1e-6)) throw InputError("--reference-rtol must be in (0, 1e-6)");
   return spec;
 }

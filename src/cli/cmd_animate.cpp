@@ -20,6 +20,7 @@
 
 #include "cli/common.hpp"
 #include "common/errors.hpp"
+#include "common/number.hpp"
 
 namespace revreplay::cli {
 namespace {
@@ -45,16 +46,14 @@ const char* const kUsage =
 
 // The shortest decimal text that reads back to the same double.
 std::string number_text(double v) {
-  char buf[64];
-  if (std::isfinite(v) && v == std::floor(v) && std::fabs(v) < 1e15) {
-    std::snprintf(buf, sizeof buf, "%.0f", v);
-    return buf;
+  if (std::isfinite(v) && v == std::floor(v) && std::fabs(v) < 1e15) return number_fixed(v, 0);
+  std::string text;
+  for (int digits = 1; digits <= 17; ++digits) {  // %g's form, in the "C" locale whatever the process's
+    text = number_general(v, digits);
+    double back = 0;
+    if (parse_real(text, back) && back == v) break;
   }
-  for (int digits = 1; digits <= 17; ++digits) {
-    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
-    if (std::strtod(buf, nullptr) == v) break;
-  }
-  return buf;
+  return text;
 }
 
 double finite_in(const po::variables_map& vm, const char* opt, double lo, double hi, bool lo_open) {

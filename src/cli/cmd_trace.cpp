@@ -10,6 +10,7 @@
 
 #include "cli/common.hpp"
 #include "common/errors.hpp"
+#include "common/number.hpp"
 #include "io/csv.hpp"
 #include "io/hdf5.hpp"
 #include "io/manifest.hpp"
@@ -34,13 +35,13 @@ constexpr const char* kUsage =
 void check_finite(double t, const char* block, const double* v, int n) {
   for (int i = 0; i < n; ++i)
     if (!std::isfinite(v[i]))
-      throw NumericalError("non-finite value at t = " + std::to_string(t) + " s: " + block + "_" + std::to_string(i) +
-                           " = " + std::to_string(v[i]) + " (a step too large for the dynamics? try a smaller --dt or CVODE)");
+      throw NumericalError("non-finite value at t = " + number_fixed(t) + " s: " + block + "_" + std::to_string(i) +
+                           " = " + number_fixed(v[i]) + " (a step too large for the dynamics? try a smaller --dt or CVODE)");
 }
 void check_matrix(double t, const char* block, const double* W) {
   for (int n = 0; n < model::kSyn; ++n)
     if (!std::isfinite(W[n]))
-      throw NumericalError("non-finite value at t = " + std::to_string(t) + " s: " + block + "[action " +
+      throw NumericalError("non-finite value at t = " + number_fixed(t) + " s: " + block + "[action " +
                            std::to_string(n % model::kAction) + ", place " + std::to_string(n / model::kAction) + "]");
 }
 void check_sample(const sim::TraceSample& s) {
@@ -193,7 +194,7 @@ std::vector<std::string> snapshot_times(const po::variables_map& vm, const std::
   std::set<std::string> unique;
   for (std::size_t k = 0; k < tokens.size(); ++k) {
     if (spec.snapshot_times[k] < rows.front().t)
-      throw InputError("--snapshot-at " + tokens[k] + " is before the first sample (t = " + std::to_string(rows.front().t) + ")");
+      throw InputError("--snapshot-at " + tokens[k] + " is before the first sample (t = " + number_fixed(rows.front().t) + ")");
     if (!unique.insert(tokens[k]).second) throw InputError("--snapshot-at " + tokens[k] + " is given twice");
   }
   return tokens;
@@ -213,11 +214,8 @@ void check_output_size(const po::variables_map& vm, const model::Params& p, cons
   if (!(limit > 0)) throw InputError("--max-output-gb must be > 0");
   if (bytes > limit * 1e9) {
     const double dt_needed = span / std::max(1.0, limit * 1e9 / per_row);
-    char buf[256];
-    std::snprintf(buf, sizeof buf,
-                  "the recordings would take about %.1f GB (%.0f samples); raise --sample-dt to at least %.3g s, or "
-                  "--max-output-gb", bytes / 1e9, samples, dt_needed);
-    throw InputError(buf);
+    throw InputError("the recordings would take about " + number_fixed(bytes / 1e9, 1) + " GB (" + number_fixed(samples, 0) +
+                     " samples); raise --sample-dt to at least " + number_general(dt_needed, 3) + " s, or --max-output-gb");
   }
 }
 
@@ -320,7 +318,7 @@ int cmd_trace(int argc, char** argv) {
   spec.seed = seed;
   spec.sample_dt = vm["sample-dt"].as<double>();
   if (!(spec.sample_dt > 0) || !std::isfinite(spec.sample_dt))
-    throw InputError("--sample-dt value '" + std::to_string(spec.sample_dt) + "' must be > 0");
+    throw InputError("--sample-dt value '" + number_fixed(spec.sample_dt) + "' must be > 0");
   const std::vector<std::string> tokens = snapshot_times(vm, rows, spec);
   check_output_size(vm, rc.params, rows, spec.sample_dt, hdf5);
   io::Json inputs;

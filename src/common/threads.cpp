@@ -6,6 +6,7 @@
 #include <cstdlib>
 
 #include "common/errors.hpp"
+#include "common/number.hpp"
 
 namespace revreplay {
 
@@ -17,10 +18,9 @@ ThreadCount default_threads() {
   t.n = std::max(1, t.n);
   t.source = "affinity";
   if (const char* slurm = std::getenv("SLURM_CPUS_PER_TASK"); slurm && *slurm) {
-    char* end = nullptr;
-    const long v = std::strtol(slurm, &end, 10);
-    if (*end != '\0' || v < 1 || v > 1024)
-      throw InputError("SLURM_CPUS_PER_TASK='" + shown(slurm) + "' is not a whole number in [1, 1024]");
+    long long v = 0;
+    if (!parse_integer(slurm, v) || v < 1 || v > kMaxThreads)
+      throw InputError("SLURM_CPUS_PER_TASK='" + shown(slurm) + "' is not a whole number in [1, " + std::to_string(kMaxThreads) + "]");
     if (v < t.n) {
       t.n = int(v);
       t.source = "SLURM_CPUS_PER_TASK";

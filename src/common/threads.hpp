@@ -7,11 +7,14 @@
 
 namespace revreplay {
 
+// The most worker threads a run accepts (--threads, threads=, SLURM_CPUS_PER_TASK).
+inline constexpr int kMaxThreads = 1024;
+
 struct ThreadCount {
   int n = 1;
   std::string source;
 };
-// InputError if SLURM_CPUS_PER_TASK is set but not a whole number in [1, 1024].
+// InputError if SLURM_CPUS_PER_TASK is set but not a whole number in [1, kMaxThreads].
 ThreadCount default_threads();
 
 }  // namespace revreplay

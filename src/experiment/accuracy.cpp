@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "common/errors.hpp"
+#include "common/number.hpp"
 #include "io/config.hpp"
 #include "io/csv.hpp"
 #include "model/network.hpp"
@@ -149,8 +150,8 @@ double comparison_grid(const std::vector<double>& dts) {
   for (double dt : dts) {
     const double r = g / dt;
     if (std::fabs(r - std::round(r)) > 1e-6 * r)
-      throw InputError("--dts: every step must divide the largest (" + std::to_string(g) + " s), so that all runs sample the comparison times; " +
-                       std::to_string(dt) + " does not");
+      throw InputError("--dts: every step must divide the largest (" + number_fixed(g) + " s), so that all runs sample the comparison times; " +
+                       number_fixed(dt) + " does not");
   }
   return g;
 }
@@ -260,7 +261,7 @@ struct Study {
   bool progress;
 
   void say(const char* what, double v) const {
-    if (progress) std::fprintf(stderr, "accuracy: %s %g\n", what, v);
+    if (progress) std::fprintf(stderr, "accuracy: %s %s\n", what, number_general(v).c_str());
   }
 
   // Traces `rows` with the base parameters and `overrides`; fills row's cost columns.
@@ -282,7 +283,7 @@ struct Study {
     row.rhs_evals = tr.stats.rhs_evals;
     if (tr.interrupted) throw Interrupted(SIGINT);
     for (std::size_t k = 0; k < times.size(); ++k)
-      if (!cap.got[k]) throw NumericalError("accuracy: no sample at t = " + std::to_string(times[k]));
+      if (!cap.got[k]) throw NumericalError("accuracy: no sample at t = " + number_fixed(times[k]));
     return cap.at;
   }
 };

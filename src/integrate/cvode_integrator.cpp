@@ -370,6 +370,7 @@ class Cvode final : public Integrator {
     if (flag < 0) {
       char* name = CVodeGetReturnFlagName(flag);
       std::ostringstream os;
+      os.imbue(std::locale::classic());  // the "C" locale's numbers, whatever the process's global locale
       os << what << " failed: " << name << " (flag " << flag << ")";
       free(name);
       throw NumericalError(os.str());
@@ -378,6 +379,7 @@ class Cvode final : public Integrator {
 
   [[noreturn]] void fail(int flag, double t) {
     std::ostringstream os;
+    os.imbue(std::locale::classic());
     char* name = CVodeGetReturnFlagName(flag);
     os << "CVODE failed at t = " << t << " s: " << name << " (flag " << flag << ")";
     free(name);

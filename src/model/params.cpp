@@ -3,15 +3,13 @@
 // models/paper.ini switches to the paper's text.
 #include "model/params.hpp"
 
-#include <cctype>
 #include <charconv>
-#include <cerrno>
 #include <cmath>
-#include <cstdlib>
 #include <numbers>
 #include <sstream>
 
 #include "common/errors.hpp"
+#include "common/number.hpp"
 #include "model/replay/mechanism.hpp"
 #include "model/task/kind.hpp"
 
@@ -235,10 +233,12 @@ std::string allowed_text(const ParamSpec& spec) {
 }
 
 double parse_value(const ParamSpec& spec, const std::string& raw, const std::string& where) {
+  // ASCII white space only: std::isspace follows the locale (a Latin-1 locale counts 0xA0).
+  const auto space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\v' || c == '\f' || c == '\r'; };
   std::string text = raw;
-  while (!text.empty() && std::isspace(static_cast<unsigned char>(text.back()))) text.pop_back();
+  while (!text.empty() && space(text.back())) text.pop_back();
   std::size_t b = 0;
-  while (b < text.size() && std::isspace(static_cast<unsigned char>(text[b]))) ++b;
+  while (b < text.size() && space(text[b])) ++b;
   text = text.substr(b);
   const std::string prefix = (where.empty() ? "" : where + ": ") + "key '" + spec.key + "' value '" + shown(text) + "'";
   if (spec.kind == Kind::boolean || spec.kind == Kind::choice) {
@@ -251,10 +251,8 @@ double parse_value(const ParamSpec& spec, const std::string& raw, const std::str
     throw InputError(prefix + " is not one of " + allowed_text(spec));
   }
   if (text.empty()) throw InputError(prefix + " is empty; allowed range " + allowed_text(spec));
-  errno = 0;
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (end != text.c_str() + text.size() || errno == ERANGE || !std::isfinite(v))
+  double v = 0;  // strtod's syntax without its locale (a decimal comma would misread every preset)
+  if (!parse_real(text, v) || !std::isfinite(v))
     throw InputError(prefix + " is not a finite number; allowed range " + allowed_text(spec));
   if (spec.kind == Kind::integer && v != std::floor(v))
     throw InputError(prefix + " is not a whole number; allowed range " + allowed_text(spec));

@@ -808,6 +808,7 @@ void NetworkEngine::check_finite(const char* where) {
   for (std::size_t i = 0; i < y_.size(); ++i) {
     if (!std::isfinite(y_[i])) {
       std::ostringstream os;
+      os.imbue(std::locale::classic());  // the "C" locale's numbers, whatever the process's global locale
       os << "non-finite state at t = " << t_ << " s (" << where << "): " << component_name(int(i)) << " = " << y_[i]
          << " [" << integ_->name() << "]";
       throw NumericalError(os.str());
