@@ -25,6 +25,7 @@
 
 #include "common/errors.hpp"
 #include "common/threads.hpp"
+#include "experiment/trials.hpp"
 #include "io/config.hpp"
 #include "io/csv.hpp"
 #include "io/manifest.hpp"
@@ -252,25 +253,16 @@ py::dict trace(const std::string& preset, const std::vector<std::string>& overri
 
 // ---- run -------------------------------------------------------------------------------------
 
-// The columns of trials.csv (experiment/runner.cpp trials_header), for run's DataFrame and
-// MazeEnv's trial record. Every integer field fits a double exactly.
-struct TrialColumn {
-  const char* name;
-  bool integer;
-  double (*get)(const sim::TrialRecord&);
-};
-constexpr TrialColumn kTrialColumns[] = {
-    {"experiment", true, [](const sim::TrialRecord& r) { return double(r.experiment); }},
-    {"trial", true, [](const sim::TrialRecord& r) { return double(r.trial); }},
-    {"time_to_goal_s", false, [](const sim::TrialRecord& r) { return r.time_to_goal; }},
-    {"timed_out", true, [](const sim::TrialRecord& r) { return r.timed_out ? 1.0 : 0.0; }},
-    {"wall_hits", true, [](const sim::TrialRecord& r) { return double(r.wall_hits); }},
-    {"random_walk_fraction", false, [](const sim::TrialRecord& r) { return r.random_walk_fraction; }},
-    {"mean_action_magnitude", false, [](const sim::TrialRecord& r) { return r.mean_action_magnitude; }},
-    {"replays", true, [](const sim::TrialRecord& r) { return double(r.replays); }},
-    {"robot_time_s", false, [](const sim::TrialRecord& r) { return r.robot_time; }},
-    {"pinned_s", false, [](const sim::TrialRecord& r) { return r.pinned_s; }},
-};
+// A trial record as a dict {column: value} with trials.csv's columns (experiment/trials.hpp).
+py::dict trial_dict(const sim::TrialRecord& r) {
+  py::dict d;
+  for (const experiment::TrialColumn& c : experiment::trial_columns()) {
+    const double v = c.get(r);
+    if (c.kind == experiment::ColumnKind::real) d[c.name] = v;
+    else d[c.name] = std::int64_t(v);
+  }
+  return d;
+}
 
 struct ActivityRecorder final : sim::ExperimentObserver {
   double dt = 0;
@@ -361,18 +353,19 @@ py::dict run(const std::string& preset, const std::vector<std::string>& override
   for (auto& th : pool) th.join();
   if (!ok) throw py::error_already_set();
   if (fatal) std::rethrow_exception(fatal);
-  std::vector<std::vector<double>> values(std::size(kTrialColumns));
+  const auto& columns = experiment::trial_columns();
+  std::vector<std::vector<double>> values(columns.size());
   py::list failed, activity;
   for (std::size_t k = 0; k < n; ++k) {
     if (!failures[k].empty()) failed.append(py::make_tuple(int(k), failures[k]));
     for (const auto& r : results[k].trials)
-      for (std::size_t c = 0; c < values.size(); ++c) values[c].push_back(kTrialColumns[c].get(r));
+      for (std::size_t c = 0; c < values.size(); ++c) values[c].push_back(columns[c].get(r));
     if (record_activity) activity.append(failures[k].empty() ? recorders[k].arrays() : py::dict());
   }
   py::dict cols;  // the columns of trials.csv, in its order (integers as int64, as pandas reads them)
   for (std::size_t c = 0; c < values.size(); ++c) {
-    if (kTrialColumns[c].integer) cols[kTrialColumns[c].name] = array1(std::vector<std::int64_t>(values[c].begin(), values[c].end()));
-    else cols[kTrialColumns[c].name] = array1(values[c]);
+    if (columns[c].kind == experiment::ColumnKind::real) cols[columns[c].name] = array1(values[c]);
+    else cols[columns[c].name] = array1(std::vector<std::int64_t>(values[c].begin(), values[c].end()));
   }
   py::dict out;
   out["columns"] = cols;
@@ -546,13 +539,7 @@ class Env final : public sim::ExperimentObserver {
       py::array_t<double> r(kPlace);
       std::copy(rates_.begin(), rates_.end(), r.mutable_data());
       d["rates"] = r;
-      py::dict rec;
-      for (const TrialColumn& c : kTrialColumns) {
-        const double v = c.get(record_);
-        if (c.integer) rec[c.name] = std::int64_t(v);
-        else rec[c.name] = v;
-      }
-      d["trial_record"] = rec;
+      d["trial_record"] = trial_dict(record_);
       d["reached_goal"] = reached_goal_;
     }
     return d;

@@ -2,20 +2,16 @@
 
 #include <unistd.h>
 
-#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
-#include <iostream>
 #include <condition_variable>
 #include <map>
 #include <mutex>
 #include <optional>
-#include <sstream>
 #include <thread>
 
 #include "common/errors.hpp"
@@ -53,111 +49,6 @@ std::string num(double v) {
 }
 
 }  // namespace
-
-namespace {
-
-// Field k of a part's row, as a number or an integer; InputError naming file, line, column.
-struct RowReader {
-  const std::string& path;
-  int line;
-  const std::vector<std::string>& v;
-  const std::vector<std::string>& names;
-  std::string at(std::size_t k) const {
-    return path + ":" + std::to_string(line) + ":" + std::to_string(k + 1) + " (" + names[k] + ")";
-  }
-  double real(std::size_t k) const {
-    double x = 0;
-    const std::string& t = v[k];
-    const auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), x);
-    if (t.empty() || ec != std::errc() || p != t.data() + t.size() || !std::isfinite(x))
-      throw InputError(at(k) + ": value '" + io::shown(t) + "' is not a finite number");
-    return x;
-  }
-  int whole(std::size_t k) const {
-    const double x = real(k);
-    if (x != std::floor(x) || std::fabs(x) > 2e9) throw InputError(at(k) + ": value '" + io::shown(v[k]) + "' is not a whole number");
-    return int(x);
-  }
-};
-
-std::vector<std::string> split_csv(const std::string& line) {
-  std::vector<std::string> v;
-  std::string tok;
-  std::stringstream ss(line);
-  while (std::getline(ss, tok, ',')) v.push_back(tok);
-  if (!line.empty() && line.back() == ',') v.emplace_back();
-  return v;
-}
-
-}  // namespace
-
-std::string part_provenance_line(const std::string& digest) { return "# revreplay part config_sha256=" + digest; }
-
-// Parses a part file back into trial records (resume, assemble, merge), checking everything.
-bool read_part(const std::string& path, int experiment, int trials, const std::string& digest,
-               std::vector<sim::TrialRecord>& out) {
-  std::error_code ec;
-  if (!fs::exists(path, ec)) return false;
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw InputError("part '" + path + "' cannot be opened");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  parse_part(ss.str(), path, experiment, trials, digest, out);
-  return true;
-}
-
-void parse_part(const std::string& text, const std::string& path, int experiment, int trials, const std::string& digest,
-                std::vector<sim::TrialRecord>& out) {
-  std::istringstream f(text);
-  std::string line;
-  int n = 1;
-  if (!std::getline(f, line) || line.rfind("# revreplay part config_sha256=", 0) != 0)
-    throw InputError(path + ":1: not a revreplay part file (no provenance line '# revreplay part config_sha256=...'; "
-                     "written by an older revreplay?)");
-  const std::string found = line.substr(line.find('=') + 1);
-  if (found != digest)
-    throw InputError(path + ": made by another configuration (config sha256 " + io::shown(found, 16) + " there, " +
-                     digest.substr(0, 16) + "... now); nothing was changed");
-  ++n;
-  if (!std::getline(f, line) || line != trials_header())
-    throw InputError(path + ":2: header '" + io::shown(line) + "' is not the trials header '" + trials_header() + "'");
-  const std::vector<std::string> names = split_csv(trials_header());
-  out.clear();
-  while (std::getline(f, line)) {
-    ++n;
-    if (line.empty()) continue;
-    const std::vector<std::string> v = split_csv(line);
-    if (v.size() != names.size())
-      throw InputError(path + ":" + std::to_string(n) + ": " + std::to_string(v.size()) + " fields, expected " +
-                       std::to_string(names.size()) + " (line '" + io::shown(line) + "')");
-    const RowReader r{path, n, v, names};
-    sim::TrialRecord t;
-    t.experiment = r.whole(0);
-    t.trial = r.whole(1);
-    t.time_to_goal = r.real(2);
-    const int to = r.whole(3);
-    if (to != 0 && to != 1) throw InputError(r.at(3) + ": value '" + io::shown(v[3]) + "' is not 0 or 1");
-    t.timed_out = to == 1;
-    t.wall_hits = r.whole(4);
-    t.random_walk_fraction = r.real(5);
-    t.mean_action_magnitude = r.real(6);
-    t.replays = r.whole(7);
-    t.robot_time = r.real(8);
-    t.pinned_s = r.real(9);
-    if (t.experiment != experiment)
-      throw InputError(r.at(0) + ": experiment " + std::to_string(t.experiment) + " in the part of experiment " +
-                       std::to_string(experiment));
-    if (t.trial != int(out.size()) + 1)
-      throw InputError(r.at(1) + ": trial " + std::to_string(t.trial) + " where trial " + std::to_string(out.size() + 1) +
-                       " was expected (a duplicated or missing row)");
-    if (int(out.size()) >= trials)
-      throw InputError(r.at(1) + ": more than the " + std::to_string(trials) + " trials of the configuration");
-    out.push_back(t);
-  }
-  if (int(out.size()) != trials)
-    throw InputError(path + ": " + std::to_string(out.size()) + " trials, expected " + std::to_string(trials) +
-                     " (a truncated or foreign part)");
-}
 
 Provenance run_provenance(const RunSpec& spec) {
   return make_provenance(spec.params, spec.seed, spec.trials, spec.condition, spec.condition);
@@ -376,16 +267,6 @@ void Recorder::write_activity_h5() {
 }
 
 }  // namespace
-
-std::string trials_header() {
-  return "experiment,trial,time_to_goal_s,timed_out,wall_hits,random_walk_fraction,mean_action_magnitude,replays,robot_time_s,pinned_s";
-}
-
-std::string trial_line(const sim::TrialRecord& r) {
-  return std::to_string(r.experiment) + "," + std::to_string(r.trial) + "," + num(r.time_to_goal) + "," +
-         (r.timed_out ? "1" : "0") + "," + std::to_string(r.wall_hits) + "," + num(r.random_walk_fraction) + "," +
-         num(r.mean_action_magnitude) + "," + std::to_string(r.replays) + "," + num(r.robot_time) + "," + num(r.pinned_s);
-}
 
 std::atomic<bool>& install_interrupt_handler() {
   struct sigaction sa {};

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "experiment/provenance.hpp"
+#include "experiment/trials.hpp"
 #include "model/params.hpp"
 #include "sim/closed_loop.hpp"
 
@@ -89,23 +90,11 @@ std::string part_path(const std::string& dir, int experiment);
 // DIR/cells.csv: cell,x,y - the place-field centre of every cell (m), for activity files;
 // returns the centres as x, y pairs.
 std::vector<double> write_activity_cells(const std::string& dir, const model::Params& p);
-// Reads a finished part: false if absent; InputError (naming file, line, column) if it is not a
-// complete, well-formed part of experiment `experiment` made by the configuration `digest`.
-bool read_part(const std::string& path, int experiment, int trials, const std::string& digest,
-               std::vector<sim::TrialRecord>& out);
-// The same checks on a part's text (`path` for messages).
-void parse_part(const std::string& text, const std::string& path, int experiment, int trials, const std::string& digest,
-                std::vector<sim::TrialRecord>& out);
-std::string part_provenance_line(const std::string& digest);
 // The provenance of a run's experiments.
 Provenance run_provenance(const RunSpec& spec);
 // Removes what an interrupted run can leave: *.tmp files, and the recordings of experiments
 // that have no part (they are rewritten when the experiment runs).
 void remove_stale(const std::string& dir, const std::vector<bool>& done);
-
-// The header of trials.csv.
-std::string trials_header();
-std::string trial_line(const sim::TrialRecord& r);
 
 // Runs the experiments, writing parts as they finish. `stop` is the interrupt flag.
 RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop);

@@ -41,6 +41,7 @@ struct TrialRecord {
   // Diagnostic: seconds of the trial covered by 2 s windows in which the robot moved less than
   // 10 % of the distance its commands asked for (pinned against the wall); 0 in a healthy trial.
   double pinned_s = 0;
+  double goal_x = 0, goal_y = 0;        // m: the centre of the trial's goal square (the task's, Task::goal)
 };
 
 // The pinning diagnostic: fed the body's motion piece by piece (duration, commanded speed,
