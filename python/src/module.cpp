@@ -24,7 +24,10 @@
 #include <vector>
 
 #include "common/errors.hpp"
+#include "common/number.hpp"
 #include "common/threads.hpp"
+#include "experiment/arguments.hpp"
+#include "experiment/runner.hpp"
 #include "experiment/trials.hpp"
 #include "io/config.hpp"
 #include "io/csv.hpp"
@@ -50,6 +53,13 @@ model::Params resolve(const std::string& preset, const std::vector<std::string>&
 
 std::string params_json(const std::string& preset, const std::vector<std::string>& overrides) {
   return io::params_json(resolve(preset, overrides));
+}
+
+// An integer argument (a Python int of any size), InputError unless it is in the range (with
+// the range's own message, so a huge value is refused, not wrapped around).
+const py::int_& in_range(const py::int_& v, const experiment::IntRange& r) {
+  if (v < py::int_(r.lo) || v > py::int_(r.hi)) throw InputError(experiment::out_of_range(r, py::str(py::handle(v)).cast<std::string>(), r.name));
+  return v;
 }
 
 // Releases the GIL while `busy()` is true, polling Python's signal handlers; on a pending
@@ -108,7 +118,7 @@ struct Collect final : sim::TraceSink {
   static void put(std::vector<double>& v, const double* p, int n, double tt, const char* what) {
     for (int i = 0; i < n; ++i)
       if (!std::isfinite(p[i]))
-        throw NumericalError("non-finite value at t = " + std::to_string(tt) + " s: " + what + "_" + std::to_string(i));
+        throw NumericalError("non-finite value at t = " + number_fixed(tt) + " s: " + what + "_" + std::to_string(i));
     v.insert(v.end(), p, p + n);
   }
   void sample(const sim::TraceSample& s) override {
@@ -153,8 +163,9 @@ std::string trajectory_text(const py::array_t<double, py::array::c_style | py::a
 
 py::dict trace(const std::string& preset, const std::vector<std::string>& overrides,
                const py::array_t<double, py::array::c_style | py::array::forcecast>& trajectory, const py::object& weights,
-               std::uint64_t seed, double sample_dt, const std::vector<double>& snapshot_at) {
+               const py::int_& seed_arg, double sample_dt, const std::vector<double>& snapshot_at) {
   const model::Params p = resolve(preset, overrides);
+  const std::uint64_t seed = in_range(seed_arg, experiment::kSeedRange).cast<std::uint64_t>();
   const std::vector<sim::TrajectoryRow> rows = [&] {
     try {
       return io::parse_trajectory(trajectory_text(trajectory), "trajectory array");
@@ -163,8 +174,9 @@ py::dict trace(const std::string& preset, const std::vector<std::string>& overri
       if (m.rfind(head, 0) == 0) {
         std::size_t end = head.size();
         while (end < m.size() && std::isdigit(static_cast<unsigned char>(m[end]))) ++end;
-        if (end > head.size() && end < m.size() && m[end] == ':') {
-          const long line = std::stol(m.substr(head.size(), end - head.size()));
+        long long line = 0;
+        if (end > head.size() && end < m.size() && m[end] == ':' &&
+            parse_integer(std::string_view(m).substr(head.size(), end - head.size()), line)) {
           throw InputError("trajectory row " + std::to_string(line - 2) + " (CSV line " + std::to_string(line) + ")" +
                            m.substr(end));
         }
@@ -190,12 +202,12 @@ py::dict trace(const std::string& preset, const std::vector<std::string>& overri
     }
     W0 = io::parse_weights(text, "weights array");
   }
-  if (!(sample_dt > 0) || !std::isfinite(sample_dt)) throw InputError("sample_dt " + std::to_string(sample_dt) + " must be > 0");
+  if (!(sample_dt > 0) || !std::isfinite(sample_dt)) throw InputError("sample_dt " + number_fixed(sample_dt) + " must be > 0");
   for (std::size_t k = 0; k < snapshot_at.size(); ++k) {
     if (!std::isfinite(snapshot_at[k]) || snapshot_at[k] < rows.front().t)
-      throw InputError("snapshot_at " + std::to_string(snapshot_at[k]) + " is before the first sample or not finite");
+      throw InputError("snapshot_at " + number_fixed(snapshot_at[k]) + " is before the first sample or not finite");
     for (std::size_t j = 0; j < k; ++j)
-      if (snapshot_at[j] == snapshot_at[k]) throw InputError("snapshot_at " + std::to_string(snapshot_at[k]) + " is given twice");
+      if (snapshot_at[j] == snapshot_at[k]) throw InputError("snapshot_at " + number_fixed(snapshot_at[k]) + " is given twice");
   }
   sim::TraceSpec spec;
   spec.seed = seed;
@@ -299,66 +311,41 @@ struct ActivityRecorder final : sim::ExperimentObserver {
   }
 };
 
-py::dict run(const std::string& preset, const std::vector<std::string>& overrides, int trials, int experiments,
-             std::uint64_t seed, int threads, bool record_activity, double activity_dt) {
-  const model::Params p = resolve(preset, overrides);
-  if (trials < 1 || trials > 100000) throw InputError("trials " + std::to_string(trials) + " must be in [1, 100000]");
-  if (experiments < 1 || experiments > 10000000)
-    throw InputError("experiments " + std::to_string(experiments) + " must be in [1, 10000000]");
-  if (threads < 1 || threads > 1024) throw InputError("threads " + std::to_string(threads) + " must be in [1, 1024]");
-  if (record_activity && !(activity_dt >= 1e-4 && activity_dt <= 60))
-    throw InputError("activity_dt " + std::to_string(activity_dt) + " must be in [0.0001, 60] s");
-  const std::size_t n = std::size_t(experiments);
-  std::vector<sim::ExperimentResult> results(n);
+py::dict run(const std::string& preset, const std::vector<std::string>& overrides, const py::int_& trials,
+             const py::int_& experiments, const py::int_& seed, const py::int_& threads, bool record_activity,
+             double activity_dt) {
+  experiment::Experiments e;  // as `revreplay run` builds them: condition 0
+  e.params = resolve(preset, overrides);
+  e.trials = in_range(trials, experiment::kTrialsRange).cast<int>();
+  e.experiments = in_range(experiments, experiment::kExperimentsRange).cast<int>();
+  e.seed = in_range(seed, experiment::kSeedRange).cast<std::uint64_t>();
+  e.threads = in_range(threads, experiment::kThreadsRange).cast<int>();
+  if (record_activity) experiment::check(experiment::kActivityDtRange, activity_dt, "activity_dt");
+  const std::size_t n = std::size_t(e.experiments);
   std::vector<ActivityRecorder> recorders(record_activity ? n : 0);
-  std::vector<std::string> failures(n);
-  std::atomic<std::size_t> next{0};
-  std::atomic<bool> stop{false};
-  std::atomic<int> active{0};
-  std::mutex m;
-  std::condition_variable cv;
-  std::exception_ptr fatal;
-  auto worker = [&] {
-    while (!stop.load()) {
-      const std::size_t k = next.fetch_add(1);
-      if (k >= n) break;
-      sim::ExperimentSpec spec;  // as `revreplay run` builds it: condition 0, shared condition 0
-      spec.index = int(k);
-      spec.seed = seed;
-      spec.trials = trials;
-      ActivityRecorder* rec = nullptr;
-      if (record_activity) {
-        rec = &recorders[k];
-        rec->dt = activity_dt;
-      }
-      try {
-        results[k] = sim::run_experiment(p, spec, rec, &stop);
-      } catch (const NumericalError& e) {
-        failures[k] = e.what();
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(m);
-        if (!fatal) fatal = std::current_exception();
-        stop.store(true);
-      }
-    }
-    std::lock_guard<std::mutex> lock(m);
-    active.fetch_sub(1);
-    cv.notify_all();
-  };
-  const int nw = int(std::min<std::size_t>(std::size_t(threads), n));
-  active.store(nw);
-  std::vector<std::thread> pool;
-  for (int i = 0; i < nw; ++i) pool.emplace_back(worker);
-  const bool ok = wait_interruptibly([&] { return active.load() > 0; }, stop, m, cv);
-  for (auto& th : pool) th.join();
-  if (!ok) throw py::error_already_set();
-  if (fatal) std::rethrow_exception(fatal);
+  std::function<sim::ExperimentObserver*(int)> observer;
+  if (record_activity) {
+    for (ActivityRecorder& r : recorders) r.dt = activity_dt;
+    observer = [&](int k) { return &recorders[std::size_t(k)]; };
+  }
+  experiment::RunOutcome o;
+  {
+    // The experiment runner's workers, as the command line's; this thread checks for Ctrl-C.
+    py::gil_scoped_release release;
+    o = experiment::run_in_memory(e, observer, [] {
+      py::gil_scoped_acquire acquire;
+      return PyErr_CheckSignals() == 0;
+    });
+  }
+  if (o.interrupted) throw py::error_already_set();
   const auto& columns = experiment::trial_columns();
   std::vector<std::vector<double>> values(columns.size());
+  std::vector<std::string> failures(n);
+  for (const experiment::Failure& f : o.failures) failures[std::size_t(f.experiment)] = f.message;
   py::list failed, activity;
   for (std::size_t k = 0; k < n; ++k) {
     if (!failures[k].empty()) failed.append(py::make_tuple(int(k), failures[k]));
-    for (const auto& r : results[k].trials)
+    for (const auto& r : o.trials[k])
       for (std::size_t c = 0; c < values.size(); ++c) values[c].push_back(columns[c].get(r));
     if (record_activity) activity.append(failures[k].empty() ? recorders[k].arrays() : py::dict());
   }
@@ -371,7 +358,7 @@ py::dict run(const std::string& preset, const std::vector<std::string>& override
   out["columns"] = cols;
   out["failures"] = failed;
   out["activity"] = activity;
-  out["config"] = io::params_json(p);
+  out["config"] = io::params_json(e.params);
   return out;
 }
 
@@ -386,7 +373,9 @@ class Env final : public sim::ExperimentObserver {
 
   // Starts experiment `seed` (new random weights) or, without a seed, the next trial of the
   // current one. Returns the first decision point (or the trial's end).
-  py::dict reset(std::optional<std::uint64_t> seed) {
+  py::dict reset(const std::optional<py::int_>& seed_arg) {
+    std::optional<std::uint64_t> seed;
+    if (seed_arg) seed = in_range(*seed_arg, experiment::kSeedRange).cast<std::uint64_t>();
     const State st = state();
     if (seed || !worker_.joinable() || st == State::finished) {
       shutdown();
@@ -408,7 +397,7 @@ class Env final : public sim::ExperimentObserver {
     const State st = state();
     if (st == State::trial_over || st == State::finished)
       throw InputError("the trial is over (terminated or truncated): call reset() for the next trial");
-    if (!std::isfinite(heading)) throw InputError("heading " + std::to_string(heading) + " must be a finite angle (rad)");
+    if (!std::isfinite(heading)) throw InputError("heading " + number_fixed(heading) + " must be a finite angle (rad)");
     {
       std::lock_guard<std::mutex> lock(m_);
       action_ = heading;
@@ -583,6 +572,47 @@ PYBIND11_MODULE(_core, m) {
   m.attr("n_place") = kPlace;
   m.attr("n_action") = kAction;
   m.def("params_json", &params_json, py::arg("preset"), py::arg("overrides"));
+  // The tables the Python layer checks its arguments with (the command line reads the same).
+  m.def("shortcuts", [] {
+    py::dict d;  // keyword -> parameter key, in the command line's order (tau-e -> tau_e)
+    auto add = [&](const experiment::Shortcut& s) {
+      std::string kw = s.option;
+      std::replace(kw.begin(), kw.end(), '-', '_');
+      d[py::str(kw)] = s.key;
+    };
+    for (const experiment::Shortcut& s : experiment::kShortcuts) add(s);
+    add(experiment::kBodyShortcut);
+    return d;
+  });
+  m.def("limits", [] {
+    py::dict d;  // name -> (lo, hi), inclusive
+    for (const experiment::IntRange& r : experiment::kIntRanges) d[r.name] = py::make_tuple(py::int_(r.lo), py::int_(r.hi));
+    d[experiment::kActivityDtRange.name] = py::make_tuple(experiment::kActivityDtRange.lo, experiment::kActivityDtRange.hi);
+    return d;
+  });
+  m.def("param_kinds", [] {
+    py::dict d;  // parameter key -> "real" | "integer" | "boolean" | "choice"
+    for (const model::ParamSpec& s : model::param_table()) {
+      const char* k = s.kind == model::Kind::real      ? "real"
+                      : s.kind == model::Kind::integer ? "integer"
+                      : s.kind == model::Kind::boolean ? "boolean"
+                                                       : "choice";
+      d[py::str(s.key)] = k;
+    }
+    return d;
+  });
+  m.def("param_key", [](const std::string& spelling) -> py::object {
+    const model::ParamSpec* s = model::find_param(io::trim_copy(spelling));  // as io::apply_override reads it
+    return s ? py::object(py::str(s->key)) : py::object(py::none());
+  }, "the parameter key a spelling of it means (None if it names none)");
+  m.def("trial_columns", [] {
+    py::list l;  // (name, "integer" | "flag" | "real") in trials.csv's order
+    for (const experiment::TrialColumn& c : experiment::trial_columns())
+      l.append(py::make_tuple(c.name, c.kind == experiment::ColumnKind::real    ? "real"
+                                      : c.kind == experiment::ColumnKind::flag ? "flag"
+                                                                                : "integer"));
+    return l;
+  });
   m.def("default_threads", [] { return default_threads().n; },
         "the CPUs this process may use, capped by SLURM_CPUS_PER_TASK (as the command line)");
   m.def("trace", &trace, py::arg("preset"), py::arg("overrides"), py::arg("trajectory"), py::arg("weights"),
@@ -590,8 +620,8 @@ PYBIND11_MODULE(_core, m) {
   m.def("run", &run, py::arg("preset"), py::arg("overrides"), py::arg("trials"), py::arg("experiments"), py::arg("seed"),
         py::arg("threads"), py::arg("record_activity"), py::arg("activity_dt"));
   py::class_<Env>(m, "Env")
-      .def(py::init([](const std::string& preset, const std::vector<std::string>& overrides, std::uint64_t seed) {
-             return std::make_unique<Env>(resolve(preset, overrides), seed);
+      .def(py::init([](const std::string& preset, const std::vector<std::string>& overrides, const py::int_& seed) {
+             return std::make_unique<Env>(resolve(preset, overrides), in_range(seed, experiment::kSeedRange).cast<std::uint64_t>());
            }),
            py::arg("preset"), py::arg("overrides"), py::arg("seed"))
       .def("reset", &Env::reset, py::arg("seed") = py::none())

@@ -5,6 +5,7 @@
 
 #include "cli/common.hpp"
 #include "common/errors.hpp"
+#include "experiment/arguments.hpp"
 #include "experiment/runner.hpp"
 #include "io/manifest.hpp"
 
@@ -30,7 +31,7 @@ po::options_description run_options() {
       ("trials", po::value<int>()->default_value(20), "trials per experiment")
       ("experiments", po::value<int>()->default_value(40), "independent experiments")
       ("seed", po::value<unsigned long long>()->default_value(1), "seed of every random stream")
-      ("body", po::value<std::string>(), "robot body: ode|kinematic (body.model)")
+      (experiment::kBodyShortcut.option, po::value<std::string>(), experiment::kBodyShortcut.help)
       ("record-trajectory", "write every pose (10 ms) and event to DIR/trajectories/")
       ("record-weights", "write the weights at the start and after every trial to DIR/weights/")
       ("record-activity", "write pose, place-cell rates, action population vector and events, every phase, to DIR/activity/")
@@ -48,7 +49,7 @@ io::ResolvedConfig resolve_run_model(const po::variables_map& vm) {
   if (!vm.count("body")) return resolve_model(vm);
   po::variables_map vm2 = vm;
   std::vector<std::string> sets = vm.count("set") ? vm["set"].as<std::vector<std::string>>() : std::vector<std::string>{};
-  sets.push_back("body.model=" + vm["body"].as<std::string>());
+  sets.push_back(std::string(experiment::kBodyShortcut.key) + "=" + vm["body"].as<std::string>());
   vm2.erase("set");
   vm2.insert({"set", po::variable_value(sets, false)});
   return resolve_model(vm2);
@@ -61,8 +62,7 @@ void activity_options(const po::variables_map& vm, experiment::RunSpec& spec) {
     throw InputError(std::string(vm.count("format") ? "--format" : "--activity-dt") + " applies to --record-activity, which is not given");
   if (vm.count("activity-dt")) {
     spec.activity_dt = vm["activity-dt"].as<double>();
-    if (!(spec.activity_dt >= 1e-4 && spec.activity_dt <= 60))
-      throw InputError("--activity-dt " + io::shown(std::to_string(spec.activity_dt)) + " must be in [0.0001, 60] s");
+    experiment::check(experiment::kActivityDtRange, spec.activity_dt, "--activity-dt");
   }
   if (vm.count("format")) {
     const std::string f = vm["format"].as<std::string>();
@@ -86,9 +86,8 @@ experiment::RunSpec run_spec(const po::variables_map& vm, const io::ResolvedConf
   spec.resume = vm.count("resume") > 0;
   spec.quiet = vm.count("quiet") > 0;
   spec.label = "run: ";
-  if (spec.trials < 1 || spec.trials > 100000) throw InputError("--trials " + std::to_string(spec.trials) + " must be in [1, 100000]");
-  if (spec.experiments < 1 || spec.experiments > 10000000)
-    throw InputError("--experiments " + std::to_string(spec.experiments) + " must be in [1, 10000000]");
+  experiment::check(experiment::kTrialsRange, spec.trials, "--trials");
+  experiment::check(experiment::kExperimentsRange, spec.experiments, "--experiments");
   return spec;
 }
 

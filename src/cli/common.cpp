@@ -11,32 +11,13 @@
 #include <iostream>
 
 #include "common/errors.hpp"
+#include "experiment/arguments.hpp"
 #include "experiment/runner.hpp"
 #include "io/integrity.hpp"
 
 namespace revreplay::cli {
-namespace {
 
-struct Shortcut {
-  const char* option;
-  const char* key;
-  const char* help;
-};
-
-// Named options that are shorthands for parameter keys.
-constexpr Shortcut kShortcuts[] = {
-    {"replay", "replay.enabled", "replay on|off (which replay: --set replay.mechanism=reverse|forward|shuffled|none)"},
-    {"tau-e", "learn.tau_e", "eligibility trace time constant tau_e (s)"},
-    {"eta", "learn.eta", "learning rate eta"},
-    {"integrator", "numerics.integrator", "cvode|euler"},
-    {"method", "numerics.method", "CVODE method adams|bdf"},
-    {"precond", "numerics.precond", "BDF/SPGMR preconditioner none|jacobi"},
-    {"dt", "numerics.dt", "Euler step (s)"},
-    {"rtol", "numerics.rtol", "CVODE relative tolerance"},
-    {"atol", "numerics.atol", "CVODE absolute tolerance"},
-};
-
-}  // namespace
+using experiment::kShortcuts;  // the named parameter shortcuts: experiment/arguments.hpp
 
 std::string data_file(const std::string& relative) {
   namespace fs = std::filesystem;
@@ -65,7 +46,7 @@ void add_threads_option(po::options_description& desc) {
 ThreadCount threads_option(const po::variables_map& vm) {
   if (!vm.count("threads")) return default_threads();
   const int n = vm["threads"].as<int>();
-  if (n < 1 || n > 1024) throw InputError("--threads " + std::to_string(n) + " must be in [1, 1024]");
+  experiment::check(experiment::kThreadsRange, n, "--threads");
   return {n, "--threads"};
 }
 

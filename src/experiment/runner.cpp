@@ -3,10 +3,10 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <cmath>
 #include <cstdlib>
 #include <csignal>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <condition_variable>
 #include <map>
@@ -279,6 +279,73 @@ std::atomic<bool>& install_interrupt_handler() {
 
 int interrupt_signal() { return g_signal.load(); }
 
+namespace {
+
+struct Pool {
+  std::vector<Failure> failures;  // experiment = the job's index
+  std::exception_ptr fatal;       // the first other exception
+  std::string fatal_message;
+};
+
+// The workers of every run: job(i) for i = 0 .. n-1 on min(threads, n) threads (each takes the
+// next i when it is free) until every job is done, `stop` is set, or a job fails. A NumericalError
+// fails only its job (recorded); any other exception (I/O, ...) is fatal: no job starts after it,
+// and the first is kept. A job returns false when it was interrupted (its thread stops). The
+// calling thread waits, calling tick() every `interval` (and once at the end).
+Pool run_pool(std::size_t n, int threads, const std::atomic<bool>& stop, const std::function<bool(std::size_t)>& job,
+              std::chrono::milliseconds interval, const std::function<void(int finished)>& tick) {
+  Pool out;
+  std::atomic<std::size_t> next{0};
+  std::atomic<int> finished{0};
+  std::atomic<bool> fatal_stop{false};
+  std::mutex mu;
+  std::condition_variable cv;
+  auto worker = [&] {
+    while (!stop.load() && !fatal_stop.load()) {
+      const std::size_t i = next.fetch_add(1);
+      if (i >= n) break;
+      try {
+        if (!job(i)) break;
+      } catch (const NumericalError& e) {
+        std::lock_guard<std::mutex> lock(mu);
+        out.failures.push_back({int(i), e.what()});
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (!out.fatal) out.fatal = std::current_exception(), out.fatal_message = e.what();
+        fatal_stop.store(true);
+      }
+      finished.fetch_add(1);
+      cv.notify_all();
+    }
+    cv.notify_all();
+  };
+  const int nthreads = std::max(1, std::min<int>(threads, int(n)));
+  std::vector<std::thread> pool;
+  for (int i = 0; i < nthreads; ++i) pool.emplace_back(worker);
+  const auto busy = [&] { return finished.load() < int(n) && !stop.load() && !fatal_stop.load(); };
+  while (busy()) {
+    {
+      std::unique_lock<std::mutex> lock(mu);
+      cv.wait_for(lock, interval, [&] { return !busy(); });
+    }
+    tick(finished.load());
+  }
+  for (auto& th : pool) th.join();
+  return out;
+}
+
+sim::ExperimentSpec experiment_spec(const Experiments& e, int k) {
+  sim::ExperimentSpec s;  // condition c, and the same stream for the weights and start poses
+  s.index = k;
+  s.seed = e.seed;
+  s.condition = e.condition;
+  s.shared_condition = e.condition;
+  s.trials = e.trials;
+  return s;
+}
+
+}  // namespace
+
 ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::atomic<bool>& stop, bool quiet,
                        const std::string& label) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -292,77 +359,50 @@ ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::a
     if (it.record_weights) fs::create_directories(it.dir + "/weights");
     if (it.record_activity && !cells.count(it.dir)) cells[it.dir] = write_activity_cells(it.dir + "/activity", *it.params);
   }
-  std::atomic<std::size_t> next{0};
   std::atomic<long> trials_done{0};
-  std::atomic<int> finished{0};
   std::mutex mu;
-  std::condition_variable cv;
-  std::atomic<bool> fatal_stop{false};
-  auto worker = [&] {
-    while (!stop.load() && !fatal_stop.load()) {
-      const std::size_t i = next.fetch_add(1);
-      if (i >= items.size()) break;
-      const Item& it = items[i];
-      RunSpec rs;  // what the recorder needs to know
-      rs.record_trajectory = it.record_trajectory;
-      rs.record_weights = it.record_weights;
-      rs.record_activity = it.record_activity;
-      rs.activity_dt = it.activity_dt;
-      rs.activity_format = it.activity_format;
-      rs.activity_attrs = it.activity_attrs;
-      Recorder rec(rs, trials_done);
-      rec.set_activity(it.dir + "/activity", it.spec.index, it.record_activity ? &cells.at(it.dir) : nullptr);
-      try {
-        sim::ExperimentResult r = sim::run_experiment(*it.params, it.spec, &rec, &stop);
-        if (r.interrupted) break;
-        std::string text = part_provenance_line(it.digest) + "\n" + trials_header() + "\n";
-        for (const auto& t : r.trials) text += trial_line(t) + "\n";
-        rec.write(it.dir, it.spec.index);
-        write_atomic(part_path(it.dir, it.spec.index), text);
-        std::lock_guard<std::mutex> lock(mu);
-        out.trials[i] = std::move(r.trials);
-        out.done[i] = true;
-        out.simulated_seconds += r.simulated_seconds;
-      } catch (const NumericalError& e) {
-        std::lock_guard<std::mutex> lock(mu);
-        out.failures.push_back({int(i), e.what()});
-      } catch (const std::exception& e) {
-        // I/O (a full disk, a vanished directory): fatal for the whole run.
-        std::lock_guard<std::mutex> lock(mu);
-        if (out.fatal.empty()) out.fatal = e.what();
-        fatal_stop.store(true);
-      }
-      finished.fetch_add(1);
-      cv.notify_all();
-    }
-    cv.notify_all();
+  const auto job = [&](std::size_t i) {
+    const Item& it = items[i];
+    RunSpec rs;  // what the recorder needs to know
+    rs.record_trajectory = it.record_trajectory;
+    rs.record_weights = it.record_weights;
+    rs.record_activity = it.record_activity;
+    rs.activity_dt = it.activity_dt;
+    rs.activity_format = it.activity_format;
+    rs.activity_attrs = it.activity_attrs;
+    Recorder rec(rs, trials_done);
+    rec.set_activity(it.dir + "/activity", it.spec.index, it.record_activity ? &cells.at(it.dir) : nullptr);
+    sim::ExperimentResult r = sim::run_experiment(*it.params, it.spec, &rec, &stop);
+    if (r.interrupted) return false;
+    std::string text = part_provenance_line(it.digest) + "\n" + trials_header() + "\n";
+    for (const auto& t : r.trials) text += trial_line(t) + "\n";
+    rec.write(it.dir, it.spec.index);
+    write_atomic(part_path(it.dir, it.spec.index), text);
+    std::lock_guard<std::mutex> lock(mu);
+    out.trials[i] = std::move(r.trials);
+    out.done[i] = true;
+    out.simulated_seconds += r.simulated_seconds;
+    return true;
   };
-  const int nthreads = std::max(1, std::min<int>(threads, int(items.size())));
-  std::vector<std::thread> pool;
-  for (int i = 0; i < nthreads; ++i) pool.emplace_back(worker);
-
   long total_trials = 0;
   for (const Item& it : items) total_trials += it.spec.trials;
   const bool tty = isatty(STDERR_FILENO);
   auto last = std::chrono::steady_clock::now();
-  while (finished.load() < int(items.size()) && !stop.load() && !fatal_stop.load()) {
-    {
-      std::unique_lock<std::mutex> lock(mu);
-      cv.wait_for(lock, std::chrono::milliseconds(250),
-                  [&] { return finished.load() >= int(items.size()) || stop.load() || fatal_stop.load(); });
-    }
+  const auto progress = [&](int finished) {
     const auto now = std::chrono::steady_clock::now();
-    if (quiet || now - last < std::chrono::seconds(tty ? 1 : 10)) continue;
+    if (quiet || now - last < std::chrono::seconds(tty ? 1 : 10)) return;
     last = now;
     const double el = std::chrono::duration<double>(now - t0).count();
     const long td = trials_done.load();
     const double eta = td > 0 ? el * double(total_trials - td) / double(td) : 0;
     std::fprintf(stderr, "%s%s%d/%zu experiments, %ld/%ld trials, %.0f s elapsed, ETA %.0f s%s", tty ? "\r" : "",
-                 label.c_str(), finished.load(), items.size(), td, total_trials, el, eta, tty ? "   " : "\n");
-  }
-  for (auto& th : pool) th.join();
+                 label.c_str(), finished, items.size(), td, total_trials, el, eta, tty ? "   " : "\n");
+  };
+  // I/O (a full disk, a vanished directory) is fatal for the whole run.
+  Pool pool = run_pool(items.size(), threads, stop, job, std::chrono::milliseconds(250), progress);
   if (!quiet && tty) std::fprintf(stderr, "\n");
-  if (!out.fatal.empty()) throw std::runtime_error(out.fatal);
+  if (pool.fatal) throw std::runtime_error(pool.fatal_message);
+  out.failures = std::move(pool.failures);
   return out;
 }
 
@@ -386,11 +426,7 @@ RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop) {
     Item it;
     it.params = &spec.params;
     it.dir = spec.out;
-    it.spec.index = k;
-    it.spec.seed = spec.seed;
-    it.spec.condition = spec.condition;
-    it.spec.shared_condition = spec.condition;
-    it.spec.trials = spec.trials;
+    it.spec = experiment_spec(spec, k);
     it.record_trajectory = spec.record_trajectory;
     it.record_weights = spec.record_weights;
     it.record_activity = spec.record_activity;
@@ -416,6 +452,36 @@ RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop) {
   for (const Failure& f : io.failures) out.failures.push_back({items[std::size_t(f.experiment)].spec.index, f.message});
   out.interrupted = stop.load();  // a stop request at any moment is reported (exit 128 + signal)
   out.simulated_seconds = io.simulated_seconds;
+  out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+RunOutcome run_in_memory(const Experiments& e, const std::function<sim::ExperimentObserver*(int)>& observer,
+                         const std::function<bool()>& poll) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RunOutcome out;
+  const std::size_t n = std::size_t(std::max(0, e.experiments));
+  out.trials.assign(n, {});
+  out.done.assign(n, false);
+  std::atomic<bool> stop{false};
+  std::mutex mu;
+  const auto job = [&](std::size_t k) {
+    sim::ExperimentResult r = sim::run_experiment(e.params, experiment_spec(e, int(k)), observer ? observer(int(k)) : nullptr, &stop);
+    if (r.interrupted) return false;
+    std::lock_guard<std::mutex> lock(mu);
+    out.trials[k] = std::move(r.trials);
+    out.done[k] = true;
+    ++out.completed;
+    out.simulated_seconds += r.simulated_seconds;
+    return true;
+  };
+  const auto tick = [&](int) {
+    if (poll && !poll()) stop.store(true);
+  };
+  Pool pool = run_pool(n, e.threads, stop, job, std::chrono::milliseconds(50), tick);
+  out.interrupted = stop.load();
+  if (pool.fatal && !out.interrupted) std::rethrow_exception(pool.fatal);
+  out.failures = std::move(pool.failures);
   out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

@@ -26,13 +26,18 @@ namespace revreplay::experiment {
 
 enum class ActivityFormat { csv, hdf5 };
 
-struct RunSpec {
+// What every run is: experiments 0 .. experiments-1 of one condition on `threads` workers.
+struct Experiments {
   model::Params params;
   int experiments = 40;
   int trials = 20;
   std::uint64_t seed = 1;
-  std::uint64_t condition = 0;
+  std::uint64_t condition = 0;     // decision noise; also the weights' and start poses' stream
   int threads = 1;
+};
+
+// A run into a directory (`revreplay run`).
+struct RunSpec : Experiments {
   std::string out;                 // directory
   bool record_trajectory = false;  // DIR/trajectories/exp_<k>.csv
   bool record_weights = false;     // DIR/weights/exp_<k>_trial_<n>.csv (n = 0: initial)
@@ -98,6 +103,14 @@ void remove_stale(const std::string& dir, const std::vector<bool>& done);
 
 // Runs the experiments, writing parts as they finish. `stop` is the interrupt flag.
 RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop);
+
+// The same experiments in memory, on the same workers as run_experiments, with no files and no
+// progress line (the Python module's run). `observer(k)`, if given, is experiment k's observer.
+// `poll`, if given, is called on the calling thread about every 50 ms while they run; returning
+// false stops them (the outcome is then interrupted). A NumericalError fails only its experiment;
+// any other exception is rethrown after every worker has stopped.
+RunOutcome run_in_memory(const Experiments& e, const std::function<sim::ExperimentObserver*(int)>& observer = {},
+                         const std::function<bool()>& poll = {});
 
 // Writes DIR/trials.csv from the finished experiments (in order) and DIR/failures.csv.
 void write_trials(const std::string& dir, const RunOutcome& o);

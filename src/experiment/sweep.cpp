@@ -4,11 +4,14 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
 
 #include "common/errors.hpp"
+#include "common/number.hpp"
+#include "experiment/arguments.hpp"
 #include "experiment/runner.hpp"
 #include "io/config.hpp"
 #include "io/csv.hpp"
@@ -36,16 +39,12 @@ std::vector<std::string> split_list(const std::string& v) {
   return out;
 }
 
-int to_int(const io::IniEntry& e, const std::string& where, int lo, int hi) {
-  try {
-    std::size_t pos = 0;
-    const long v = std::stol(e.value, &pos);
-    if (pos != e.value.size() || v < lo || v > hi) throw std::invalid_argument("");
-    return int(v);
-  } catch (const std::exception&) {
+int to_int(const io::IniEntry& e, const std::string& where, long long lo, unsigned long long hi) {
+  long long v = 0;
+  if (!parse_integer(e.value, v) || v < lo || (v > 0 && static_cast<unsigned long long>(v) > hi))
     throw InputError(where + ":" + std::to_string(e.line) + ": key '" + e.key + "' value '" + io::shown(e.value) +
                      "' must be a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  }
+  return int(v);
 }
 
 std::string fmt(double v) {
@@ -77,8 +76,8 @@ void read_sweep_key(const io::IniEntry& e, const std::string& path, SweepConfig&
   const std::string k = e.key.substr(6);
   if (k == "name") cfg.name = e.value;
   else if (k == "presets") sec.presets = split_list(e.value);
-  else if (k == "experiments") cfg.experiments = to_int(e, path, 1, 10000000);
-  else if (k == "trials") cfg.trials = to_int(e, path, 1, 100000);
+  else if (k == "experiments") cfg.experiments = to_int(e, path, kExperimentsRange.lo, kExperimentsRange.hi);
+  else if (k == "trials") cfg.trials = to_int(e, path, kTrialsRange.lo, kTrialsRange.hi);
   else if (k == "seed") cfg.seed = std::uint64_t(to_int(e, path, 0, 2147483647));
   else if (k == "paired") {
     if (e.value != "true" && e.value != "false")
@@ -248,15 +247,13 @@ SweepConfig parse_sweep(const std::string& text, const std::string& path, const 
 Shard parse_shard(const std::string& text) {
   Shard s;
   const auto slash = text.find('/');
-  try {
-    if (slash == std::string::npos) throw std::invalid_argument("");
-    std::size_t p1 = 0, p2 = 0;
-    s.k = std::stoi(text.substr(0, slash), &p1);
-    s.n = std::stoi(text.substr(slash + 1), &p2);
-    if (p1 != slash || p2 != text.size() - slash - 1) throw std::invalid_argument("");
-  } catch (const std::exception&) {
+  long long k = 0, n = 0;
+  const auto fits = [](long long v) { return v >= std::numeric_limits<int>::min() && v <= std::numeric_limits<int>::max(); };
+  if (slash == std::string::npos || !parse_integer(std::string_view(text).substr(0, slash), k) ||
+      !parse_integer(std::string_view(text).substr(slash + 1), n) || !fits(k) || !fits(n))
     throw InputError("--shard '" + text + "' must be K/N (e.g. 2/8)");
-  }
+  s.k = int(k);
+  s.n = int(n);
   if (s.n < 1 || s.k < 1 || s.k > s.n) throw InputError("--shard '" + text + "': need 1 <= K <= N");
   return s;
 }
