@@ -6,14 +6,21 @@ cd "$(dirname "$0")/.."
 pkgs=(build-essential cmake pkg-config libsundials-dev libeigen3-dev libode-dev
       libboost-program-options-dev libssl-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev
       python3-matplotlib python3-scipy python3-numpy python3-pandas
-      python3-dev pybind11-dev python3-pybind11 libhdf5-dev python3-h5py ffmpeg python3-pil)
+      python3-dev pybind11-dev python3-pybind11 libhdf5-dev python3-h5py ffmpeg python3-pil locales)
 missing=()
 for p in "${pkgs[@]}"; do dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p"); done
+SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
 if [ ${#missing[@]} -gt 0 ]; then
   echo "setup: installing ${missing[*]}" >&2
-  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+# A locale with a decimal comma, for the tests that numbers do not depend on the locale
+# (LocaleIndependence.*, Python.ModuleEqualsCli's LocaleIndependence).
+if ! locale -a 2>/dev/null | grep -qix 'de_DE\.utf-\?8'; then
+  echo "setup: generating the de_DE.UTF-8 locale" >&2
+  $SUDO sed -i 's/^# *\(de_DE\.UTF-8 UTF-8\)/\1/' /etc/locale.gen
+  $SUDO locale-gen >/dev/null
 fi
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
 cmake --build build -j "$(nproc)"
