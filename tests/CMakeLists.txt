@@ -57,6 +57,12 @@ if(TARGET revreplay_python)
   add_test(NAME Python.ModuleEqualsCli
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/module_test.py $<TARGET_FILE:revreplay> ${PROJECT_SOURCE_DIR})
   set_tests_properties(Python.ModuleEqualsCli PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python" TIMEOUT 600)
+  # Python is as strict as the command line (issue 21): types, ranges, unknown keywords, keys
+  # given twice; and no number depends on the process's locale (needs de_DE.UTF-8: setup.sh).
+  add_test(NAME Python.ArgumentsAsStrictAsTheCli COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/arguments_test.py)
+  add_test(NAME Python.LocaleIndependence COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/locale_test.py)
+  set_tests_properties(Python.ArgumentsAsStrictAsTheCli Python.LocaleIndependence PROPERTIES
+                       ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python" TIMEOUT 600)
   add_test(NAME Python.ExampleRuns
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/examples/replay_vs_no_replay.py --experiments 2 --trials 4 --out ${CMAKE_CURRENT_BINARY_DIR}/example_out)
   set_tests_properties(Python.ExampleRuns PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MPLBACKEND=Agg" TIMEOUT 600)

@@ -17,66 +17,144 @@ or ``revreplay.params()``; docs/parameters.md.
 """
 from __future__ import annotations
 
+import difflib
+import inspect
 import json
 import math
+import numbers
+import operator
+import os
 
 import numpy as np
 
-from . import _core
-
-__version__ = _core.__version__
-git_revision = _core.git_revision
-NumericalError = _core.NumericalError
-N_PLACE = _core.n_place
-N_ACTION = _core.n_action
+try:
+    from . import _core
+except ImportError as _missing:  # the compiled core is not built here
+    _core, _CORE_MISSING = None, _missing
 
 __all__ = ["params", "trace", "run", "MazeEnv", "NumericalError", "__version__"]
 
-# Keyword shortcuts -> parameter keys (as the command line's --replay, --tau-e, ...).
-_SHORTCUTS = {
-    "replay": "replay.enabled",
-    "tau_e": "learn.tau_e",
-    "eta": "learn.eta",
-    "body": "body.model",
-    "integrator": "numerics.integrator",
-    "method": "numerics.method",
-    "dt": "numerics.dt",
-    "rtol": "numerics.rtol",
-    "atol": "numerics.atol",
-}
+if _core is not None:
+    __version__ = _core.__version__
+    git_revision = _core.git_revision
+    NumericalError = _core.NumericalError
+    N_PLACE = _core.n_place
+    N_ACTION = _core.n_action
+    # The command line's tables (src/experiment/arguments.hpp, the parameter table): keyword
+    # shortcut -> parameter key (--tau-e is tau_e=), and each parameter's kind.
+    _SHORTCUTS = dict(_core.shortcuts())
+    _KINDS = dict(_core.param_kinds())
+else:
+    __version__ = git_revision = None
+
+    class NumericalError(ArithmeticError):
+        """An integration failure (raised by the compiled core, which is not built here)."""
+
+    N_PLACE, N_ACTION = 100, 72
+    _SHORTCUTS, _KINDS = {}, {}
 
 
-def _text(value) -> str:
-    """A parameter value as the command line would write it (floats round-trip exactly)."""
-    if isinstance(value, (bool, np.bool_)):
-        return "true" if value else "false"
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    if isinstance(value, (float, np.floating)):
-        return repr(float(value))
+def _need_core():
+    if _core is None:
+        raise ImportError("revreplay's compiled core (revreplay._core) is not importable (%s): build it "
+                          "(cmake --build build) and use PYTHONPATH=build/python, or install it" % _CORE_MISSING)
+    return _core
+
+
+# ---- arguments: Python's types, the command line's meaning ---------------------------------------
+# Every argument is checked before anything runs: a misspelt keyword, a float or a bool for an
+# integer, a non-bool for a bool is a TypeError naming the argument; a value out of its range a
+# ValueError naming it and the range (from the core's tables); a key given twice, under any
+# spelling, a ValueError.
+
+def _what(value):
+    return "%s %r" % (type(value).__name__, value)
+
+
+def _integer(func, name, value):
+    """An integer argument as a Python int (int or numpy integer; a bool is not one)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise TypeError("%s(): %s must be an integer, not %s" % (func, name, _what(value)))
+    return operator.index(value)
+
+
+def _real(func, name, value):
+    """A real argument as a float (int, float or numpy number; a bool is not one)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise TypeError("%s(): %s must be a number, not %s" % (func, name, _what(value)))
+    return float(value)
+
+
+def _boolean(func, name, value):
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError("%s(): %s must be True or False, not %s" % (func, name, _what(value)))
+    return bool(value)
+
+
+def _text_arg(func, name, value):
+    if isinstance(value, os.PathLike):
+        value = os.fspath(value)
+    if not isinstance(value, str):
+        raise TypeError("%s(): %s must be a str, not %s" % (func, name, _what(value)))
+    return value
+
+
+def _unknown_keywords(func, given, signature_of):
+    """TypeError for the first extra keyword (one that **shortcuts caught) that is no shortcut."""
+    for name in given:
+        if name not in _SHORTCUTS:
+            named = [n for n, p in inspect.signature(signature_of).parameters.items()
+                     if n != "self" and p.kind not in (p.VAR_KEYWORD, p.VAR_POSITIONAL)]
+            every = sorted(set(named) | set(_SHORTCUTS))
+            near = difflib.get_close_matches(name, every, n=1, cutoff=0.6)
+            raise TypeError("%s() got an unexpected keyword argument %r (%s)" % (
+                func, name, "did you mean %r?" % near[0] if near else "its keywords: " + ", ".join(every)))
+
+
+def _value_text(func, where, key, value):
+    """A parameter value as the command line's text, after checking its Python type against the
+    parameter's kind (a str is passed on as the command line's own text)."""
     if isinstance(value, str):
         return value
-    raise ValueError(f"parameter value {value!r} must be a number, a bool or a string")
+    kind = _KINDS.get(key)
+    if kind == "boolean" or (kind is None and isinstance(value, (bool, np.bool_))):
+        if not isinstance(value, (bool, np.bool_)):
+            raise TypeError("%s(): %s (%s, a bool) must be True or False, not %s" % (func, where, key, _what(value)))
+        return "true" if value else "false"
+    if kind == "choice":
+        raise TypeError("%s(): %s (%s, a choice) must be a str, not %s" % (func, where, key, _what(value)))
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise TypeError("%s(): %s (%s) must be a number, not %s" % (func, where, key, _what(value)))
+    if isinstance(value, numbers.Integral):
+        return str(operator.index(value))
+    if kind == "integer":
+        raise TypeError("%s(): %s (%s, an integer) must be an int, not %s" % (func, where, key, _what(value)))
+    return repr(float(value))  # round-trips exactly
 
 
-def _overrides(overrides, shortcuts) -> list[str]:
-    """'key=value' strings from an overrides dict and shortcut keywords; a key set twice is refused."""
+def _overrides(func, overrides, shortcuts) -> list[str]:
+    """'key=value' strings from an overrides dict and shortcut keywords (None: not given). A key
+    given twice, however spelt (" learn.eta" and "learn.eta", eta= and "learn.eta"), is refused."""
     out, where = [], {}
+
+    def add(spelling, value, label, shown):
+        key = _core.param_key(spelling)  # what the core reads the spelling as (None: no such key)
+        meaning = key if key is not None else spelling.strip()
+        if meaning in where:
+            raise ValueError("%s and %s both set '%s'; give it once" % (where[meaning], shown, meaning))
+        where[meaning] = shown
+        out.append("%s=%s" % (spelling, _value_text(func, label, meaning, value)))
+
     if overrides is not None:
-        if not isinstance(overrides, dict):
-            raise ValueError("overrides must be a dict {'section.key': value}")
-        for key, value in overrides.items():
-            key = str(key).strip()
-            where[key] = f"overrides[{key!r}]"
-            out.append(f"{key}={_text(value)}")
+        if not hasattr(overrides, "items"):
+            raise TypeError("%s(): overrides must be a dict {'section.key': value}, not %s" % (func, _what(overrides)))
+        for k, value in overrides.items():
+            if not isinstance(k, str):
+                raise TypeError("%s(): overrides keys must be str ('section.key'), not %s" % (func, _what(k)))
+            add(k, value, "overrides[%r]" % k, "overrides[%r]" % k)
     for name, value in shortcuts.items():
-        if value is None:
-            continue
-        key = _SHORTCUTS[name]
-        if key in where:
-            raise ValueError(f"{where[key]} and {name}={value!r} both set '{key}'; give it once")
-        where[key] = f"{name}="
-        out.append(f"{key}={_text(value)}")
+        if value is not None:
+            add(_SHORTCUTS[name], value, "%s=" % name, "%s=%r" % (name, value))
     return out
 
 
@@ -86,11 +164,17 @@ def params(preset: str = "reference", overrides: dict | None = None, **shortcuts
     preset     "reference" (the published implementation), "paper" (the paper's text) or the
                path of an .ini file.
     overrides  {"learn.tau_e": 0.2, "replay.enabled": False, ...}: any key of ``revreplay params``.
-    shortcuts  replay=, tau_e=, eta=, body=, integrator=, method=, dt=, rtol=, atol= (the command
-               line's --replay, --tau-e, ...).
-    Raises ValueError naming the key and the allowed range for a bad key or value.
+    shortcuts  replay=, tau_e=, eta=, body=, integrator=, method=, precond=, dt=, rtol=, atol= (the
+               command line's --replay, --tau-e, ...; the table is src/experiment/arguments.hpp).
+    Raises TypeError for an unknown keyword or a value of the wrong type for its parameter (a
+    float for an integer, a number for a bool), ValueError naming the key and the allowed range
+    for a bad key or value, or for a key given twice (as an override and a shortcut, or under two
+    spellings).
     """
-    return json.loads(_core.params_json(preset, _overrides(overrides, shortcuts)))
+    core = _need_core()
+    _unknown_keywords("params", shortcuts, params)
+    preset = _text_arg("params", "preset", preset)
+    return json.loads(core.params_json(preset, _overrides("params", overrides, shortcuts)))
 
 
 def trace(trajectory, weights=None, preset: str = "reference", integrator: str | None = None,
@@ -104,25 +188,28 @@ def trace(trajectory, weights=None, preset: str = "reference", integrator: str |
     integrator  "cvode" (default of the presets) or "euler" (with the reference preset: the
                 published 10 ms stepper).
     preset      "reference", "paper" or an .ini path; overrides: {"key": value} as in params();
-                shortcuts: replay=, tau_e=, eta=, dt=, rtol=, atol=, method= as in params().
-    sample_dt   sampling interval (s); seed: initial weights and decision sampling.
+                shortcuts: replay=, tau_e=, eta=, dt=, rtol=, atol=, method=, precond= as in params().
+    sample_dt   sampling interval (s); seed: initial weights and decision sampling (an integer in
+                [0, 2**64 - 1]).
     snapshot_at times at which weights and eligibility are also returned.
-    Raises ValueError for a bad trajectory (naming its row), NumericalError if a value turns
+    Raises TypeError for an unknown keyword or an argument of the wrong type, ValueError for a bad
+    trajectory (naming its row) or an argument out of range, NumericalError if a value turns
     non-finite.
     Returns a dict of numpy arrays: t (T), rates, currents, psi, stp_d, stp_f, place_input (T, 100),
     action_mean (y~) and action (y) (T, 72), weights_final and elig_final (72, 100), event_t and
     event_name (the events), snapshots [(t, W, e)], stats. Equal, bit for bit, to the CSVs
     ``revreplay trace`` writes for the same trajectory and arguments.
     """
-    ov = _overrides(overrides, dict(shortcuts, integrator=integrator))
+    f, core = "trace", _need_core()
+    _unknown_keywords(f, shortcuts, trace)
+    preset = _text_arg(f, "preset", preset)
+    ov = _overrides(f, overrides, dict(shortcuts, integrator=integrator))
+    seed = _integer(f, "seed", seed)
+    sample_dt = _real(f, "sample_dt", sample_dt)
+    snaps = [] if snapshot_at is None else [_real(f, "snapshot_at[%d]" % k, v) for k, v in enumerate(snapshot_at)]
     traj = np.ascontiguousarray(trajectory, dtype=np.float64)
     w = None if weights is None else np.ascontiguousarray(weights, dtype=np.float64)
-    snaps = [] if snapshot_at is None else [float(s) for s in snapshot_at]
-    return _core.trace(preset, ov, traj, w, int(seed), float(sample_dt), snaps)
-
-
-def _threads(threads):
-    return int(threads) if threads is not None else _core.default_threads()
+    return core.trace(preset, ov, traj, w, seed, sample_dt, snaps)
 
 
 def run(preset: str = "reference", replay: bool | None = None, tau_e: float | None = None,
@@ -137,7 +224,9 @@ def run(preset: str = "reference", replay: bool | None = None, tau_e: float | No
                    overrides={"replay.mechanism": "reverse" | "forward" | "shuffled" | "none"}.
     tau_e, eta     eligibility-trace time constant (s) and learning rate; default: the preset's.
     trials         trials per experiment; experiments: independent experiments (new random weights).
-    seed           seed of every random stream (experiment k's streams depend on (seed, k) only).
+    seed           seed of every random stream (experiment k's streams depend on (seed, k) only);
+                   trials, experiments, seed and threads are integers (not floats, not bools) in
+                   the command line's ranges: [1, 100000], [1, 10000000], [0, 2**64 - 1], [1, 1024].
     body           "ode" (the rigid-body MiRo, default) or "kinematic".
     integrator     "cvode" (default) or "euler" (reference preset: the published 10 ms loop).
     threads        worker threads (default: the CPUs this process may use, capped by
@@ -150,17 +239,27 @@ def run(preset: str = "reference", replay: bool | None = None, tau_e: float | No
                    the solver tolerance (see docs/cli.md); the published loop and Euler are unchanged.
     Returns a pandas.DataFrame with the columns of trials.csv (experiment, trial, time_to_goal_s,
     timed_out, wall_hits, random_walk_fraction, mean_action_magnitude, replays, robot_time_s,
-    pinned_s), equal bit for bit to ``revreplay run``'s trials.csv for the same arguments.
+    pinned_s, goal_x, goal_y), equal bit for bit to ``revreplay run``'s trials.csv for the same
+    arguments.
+    Raises TypeError for an unknown keyword or an argument of the wrong type, ValueError for a
+    bad or out-of-range value or a key given twice (see params()).
     df.attrs holds "config" (every resolved parameter) and "failures" [(experiment, message)]
     (experiments stopped by a numerical failure, absent from the rows). The GIL is released while
     it runs; Ctrl-C raises KeyboardInterrupt.
     """
     import pandas as pd
 
-    ov = _overrides(overrides, dict(shortcuts, replay=replay, tau_e=tau_e, eta=eta, body=body,
-                                    integrator=integrator))
-    out = _core.run(preset, ov, int(trials), int(experiments), int(seed), _threads(threads),
-                    bool(record_activity), float(activity_dt))
+    f, core = "run", _need_core()
+    _unknown_keywords(f, shortcuts, run)
+    preset = _text_arg(f, "preset", preset)
+    ov = _overrides(f, overrides, dict(shortcuts, replay=replay, tau_e=tau_e, eta=eta, body=body,
+                                       integrator=integrator))
+    trials, experiments, seed = (_integer(f, n, v) for n, v in (("trials", trials), ("experiments", experiments),
+                                                                ("seed", seed)))
+    threads = core.default_threads() if threads is None else _integer(f, "threads", threads)
+    record_activity = _boolean(f, "record_activity", record_activity)
+    activity_dt = _real(f, "activity_dt", activity_dt)
+    out = core.run(preset, ov, trials, experiments, seed, threads, record_activity, activity_dt)
     df = pd.DataFrame(out["columns"])
     df.attrs["config"] = json.loads(out["config"])
     df.attrs["failures"] = list(out["failures"])
@@ -199,11 +298,13 @@ class MazeEnv:
     def __init__(self, preset: str = "reference", seed: int = 1, overrides: dict | None = None,
                  body: str | None = None, integrator: str | None = None, replay: bool | None = None,
                  tau_e: float | None = None, eta: float | None = None, **shortcuts):
-        ov = _overrides(overrides, dict(shortcuts, replay=replay, tau_e=tau_e, eta=eta, body=body,
-                                        integrator=integrator))
-        self._env = _core.Env(preset, ov, int(seed))
-        self.config = params(preset, overrides, **dict(shortcuts, replay=replay, tau_e=tau_e,
-                                                       eta=eta, body=body, integrator=integrator))
+        f, core = "MazeEnv", _need_core()
+        _unknown_keywords(f, shortcuts, MazeEnv.__init__)
+        preset = _text_arg(f, "preset", preset)
+        ov = _overrides(f, overrides, dict(shortcuts, replay=replay, tau_e=tau_e, eta=eta, body=body,
+                                           integrator=integrator))
+        self._env = core.Env(preset, ov, _integer(f, "seed", seed))
+        self.config = json.loads(core.params_json(preset, ov))
         self.action_space = {"type": "heading", "low": 0.0, "high": 2 * math.pi}
         self._over = True
 
@@ -215,7 +316,7 @@ class MazeEnv:
 
     def reset(self, seed: int | None = None, options=None):
         """Start the next trial (or, with seed, a new experiment). Returns (obs, info)."""
-        d = self._env.reset(None if seed is None else int(seed))
+        d = self._env.reset(None if seed is None else _integer("MazeEnv.reset", "seed", seed))
         self._over = d["kind"] != "decision"
         obs, info = self._split(d)
         info["trial_over"] = self._over
@@ -224,7 +325,7 @@ class MazeEnv:
     def step(self, heading: float):
         """Steer towards `heading` (rad) until the next decision point or the end of the trial.
         Returns (obs, reward, terminated, truncated, info)."""
-        d = self._env.step(float(heading))
+        d = self._env.step(_real("MazeEnv.step", "heading", heading))
         obs, info = self._split(d)
         if d["kind"] == "decision":
             return obs, 0.0, False, False, info

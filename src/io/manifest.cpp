@@ -86,7 +86,8 @@ std::string Json::dump(int indent) const {
 std::string params_json(const model::Params& p) {
   Json j;
   for (const auto& s : model::param_table()) {
-    if (s.kind == model::Kind::real || s.kind == model::Kind::integer) j.num(s.key, s.get(p));
+    if (s.kind == model::Kind::real) j.num(s.key, s.get(p));
+    else if (s.kind == model::Kind::integer) j.integer(s.key, static_cast<long long>(s.get(p)));  // not 1e+06
     else if (s.kind == model::Kind::boolean) j.boolean(s.key, s.get(p) != 0);
     else j.str(s.key, model::format_value(s, p));
   }
