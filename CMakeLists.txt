@@ -74,6 +74,9 @@ install(DIRECTORY validation/ DESTINATION ${REVREPLAY_INSTALL_DATADIR}/validatio
 install(DIRECTORY experiments/ DESTINATION ${REVREPLAY_INSTALL_DATADIR}/experiments
         FILES_MATCHING PATTERN "*.ini" PATTERN "*.py" PATTERN "*.sbatch")
 install(PROGRAMS experiments/fig4.sh DESTINATION ${REVREPLAY_INSTALL_DATADIR}/experiments)
+# The scripts in experiments/ import revreplay.results (pure Python) from ../python, as in the
+# source tree, with or without the compiled module.
+install(DIRECTORY python/revreplay/ DESTINATION ${REVREPLAY_INSTALL_DATADIR}/python/revreplay FILES_MATCHING PATTERN "*.py")
 install(PROGRAMS scripts/main.sh DESTINATION ${REVREPLAY_INSTALL_DATADIR}/scripts)
 install(FILES README.md LICENSE CITATION.cff CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
 

@@ -7,9 +7,10 @@ usage:
   animate.py --run DIR [--experiment K] --trial N --frame-png FILE.png --at T [--dpi 100]
   animate.py --run DIR [--experiment K] --trial N --raster FILE.png [--from T0] [--to T1] [--dpi 100]
 
-Input: DIR/manifest.json (arena, goal, timeout and the place cells' maximum rate are read from its
-"config") and DIR/activity/exp_<K>.h5 or DIR/activity/exp_<K>.csv + exp_<K>_events.csv +
-cells.csv (HDF5 is used when both exist). Times given on the command line (--from, --to, --at)
+Input: DIR/manifest.json (arena, goal size, timeout and the place cells' maximum rate are read
+from its "config"), DIR/trials.csv (where the trial's goal was: its goal_x, goal_y, as the task put
+it) and DIR/activity/exp_<K>.h5 or DIR/activity/exp_<K>.csv + exp_<K>_events.csv + cells.csv
+(HDF5 is used when both exist). Times given on the command line (--from, --to, --at)
 are trial time: seconds since the trial began, which is one row interval (--activity-dt) before
 the trial's first row (a row is the state at the end of its interval; if that would reach back
 past the previous trial's last row or 0, the first row itself is trial time 0).
@@ -53,6 +54,9 @@ import re
 import sys
 
 import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "python"))
+from revreplay import results  # noqa: E402  (pure Python: reading the run's trials)
 
 PROG = "animate.py"
 REPLAY_COLOUR = "#ff00ff"   # the replay mark: border and label, nowhere else
@@ -105,17 +109,24 @@ def read_config(run):
 
     return {
         "radius": num("arena.radius"),
-        "goal_x": num("goal.x"),
-        "goal_y": num("goal.y"),
         "goal_half": num("goal.half_width"),
         "timeout": num("trial.timeout"),
-        "reversal": cfg.get("task.kind") == "reversal",
-        "moved_x": num("goal.moved_x", required=False),
-        "moved_y": num("goal.moved_y", required=False),
-        "move_after": num("goal.move_after_trial", required=False),
         "rate_max": num("place.rate_max", required=False),
         "spacing": num("place.grid_spacing", required=False),
     }
+
+
+def trial_goal(run, k, n):
+    """{"goal_x", "goal_y"}: where trial n of experiment k had its goal, from DIR/trials.csv (the
+    task's own record of it: no task rule is re-derived here)."""
+    path = os.path.join(run, "trials.csv")
+    if not os.path.isfile(path):
+        raise BadInput("%s is missing (is '%s' a finished revreplay run directory?)" % (path, run))
+    try:
+        x, y = results.trial_goal(run, k, n)
+    except (LookupError, ValueError) as e:  # no goal columns, no such trial, an unreadable file
+        raise BadInput(str(e).strip("'\""))
+    return {"goal_x": x, "goal_y": y}
 
 
 def csv_numeric(path, frame, columns):
@@ -787,8 +798,7 @@ def main(argv):
         if cfg is None:
             cfg = read_config(args.run)
         tr = Trial(d, args.experiment, args.trial)
-        if cfg["reversal"] and cfg["move_after"] is not None and args.trial > cfg["move_after"]:
-            cfg = dict(cfg, goal_x=cfg["moved_x"], goal_y=cfg["moved_y"])  # the reversal task's moved goal
+        cfg = dict(cfg, **trial_goal(args.run, args.experiment, args.trial))
         if args.out:
             animate(tr, cfg, args)
         elif args.raster:

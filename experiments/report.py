@@ -6,41 +6,27 @@ usage: report.py SWEEPS_DIR [VALIDATION_DIR]   (e.g. out/sweeps out/validation)
 Every number in the report is computed here from the sweep directories; figures are copied to
 docs/figures/. Published values are those of the paper's text (docs/model.md §N4).
 """
-import csv
 import json
 import os
-import re
 import shutil
 import sys
-import warnings
 
 import numpy as np
-from scipy import stats
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import science  # noqa: E402
-
-warnings.filterwarnings("ignore", message="Exact p-value calculation")
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "python"))
+import science  # noqa: E402
+from revreplay import results  # noqa: E402  (pure Python: the reports' one definition of each number)
+
 DOCS = os.path.join(ROOT, "docs")
 FIGS = os.path.join(DOCS, "figures")
-FLOOR = 4.7
 
 
 def load(d):
-    s = json.load(open(os.path.join(d, "stats.json")))
-    m = json.load(open(os.path.join(d, "manifest.json")))
-    rows = list(csv.DictReader(open(os.path.join(d, "trials_all.csv"))))
-    times = {}
-    for r in rows:
-        times.setdefault(r["condition"], {}).setdefault(int(r["experiment"]), {})[int(r["trial"])] = float(r["time_to_goal_s"])
-    arr = {c: np.array([[v[n] for n in sorted(v)] for _, v in sorted(e.items())]) for c, e in times.items()}
-    meta = {}
-    for r in rows:
-        meta.setdefault(r["condition"], r)
-    for c in arr:
-        TIMEOUTS[c] = float(m["conditions"][c]["config"]["trial.timeout"])
-    return s, m, arr, meta
+    """stats.json (experiments/figures.py), the manifest and the sweep (revreplay.results.Sweep)."""
+    sw = results.read_sweep(d)
+    return json.load(open(os.path.join(d, "stats.json"))), sw.manifest, sw
 
 
 def wall(m):
@@ -56,36 +42,11 @@ def fig(src_dir, name, caption):
     return "\n![%s](figures/%s.png)\n\n*%s*\n" % (caption, name, caption)
 
 
-def cond(arr, meta, preset, **kv):
-    for c in arr:
-        m = meta[c]
-        if m["preset"] != preset:
-            continue
-        if all(m.get(k) == v for k, v in kv.items()):
-            return c
-    return None
-
-
-def last10(t):
-    n = min(10, t.shape[1])
-    return t[:, -n:].mean(1)
-
-
-TIMEOUTS = {}  # condition -> trial.timeout, from the sweeps' manifests (load)
-
-
-def stuck(t, c):
-    n = min(10, t.shape[1])
-    return int(((t[:, -n:] >= TIMEOUTS[c] - 1e-9).sum(1) >= 8).sum())
-
-
-def cmp_row(arr, a, b):
-    la, lb = last10(arr[a]), last10(arr[b])
-    try:
-        p = stats.wilcoxon(la, lb).pvalue if la.shape == lb.shape else stats.mannwhitneyu(la, lb).pvalue
-    except ValueError:
-        p = 1.0
-    return la.mean(), np.median(la), stuck(arr[a], a), lb.mean(), np.median(lb), stuck(arr[b], b), la.mean() / lb.mean(), p
+def cmp_row(sw, a, b):
+    """(replay mean, median, stuck, non-replay mean, median, stuck, ratio, p) of conditions a
+    against b (revreplay.results.compare)."""
+    r = results.compare(sw.t[a], sw.t[b], sw.out[a], sw.out[b])
+    return r["ra"], r["rma"], r["sa"], r["nb"], r["nmb"], r["sb"], r["ratio"], r["p"]
 
 
 def reversal_reading(rv, move):
@@ -132,16 +93,16 @@ def main(sweeps, validation):
     # ---- the reported figure (tau_e = 1, eta = 0.01)
     d = os.path.join(sweeps, "reported_tau1")
     if os.path.exists(os.path.join(d, "stats.json")):
-        s, m, arr, meta = load(d)
+        s, m, sw = load(d)
         walls.append(("reported_tau1", wall(m)))
         w("## The reported comparison: τe = 1 s, η = 0.01, replay vs non-replay (40 × 20)\n")
         w("| preset | replay: last-10 mean (median) | stuck | non-replay: mean (median) | stuck | ratio | Wilcoxon p (last-10 means, paired) |\n|---|---|---|---|---|---|---|")
         for preset in ("reference", "paper"):
-            a = cond(arr, meta, preset, **{"replay.enabled": "true"})
-            b = cond(arr, meta, preset, **{"replay.enabled": "false"})
+            a = sw.find(preset, **{"replay.enabled": "true"})
+            b = sw.find(preset, **{"replay.enabled": "false"})
             if not a or not b:
                 continue
-            r = cmp_row(arr, a, b)
+            r = cmp_row(sw, a, b)
             w("| %s | %.2f s (%.2f) | %d | %.2f s (%.2f) | %d | %.2f | %.3g |" % (preset, *r))
             claims.append((preset, "At τe = 1 s, η = 0.01 replay and non-replay do not differ significantly (published 6.92 vs 6.21 s, ratio 1.11, p > 0.05)",
                            r[7] > 0.05, "ratio %.2f, p = %.3g" % (r[6], r[7])))
@@ -151,20 +112,21 @@ def main(sweeps, validation):
     # ---- Fig. 2
     d = os.path.join(sweeps, "fig2_nonreplay")
     if os.path.exists(os.path.join(d, "stats.json")):
-        s, m, arr, meta = load(d)
+        s, m, sw = load(d)
         walls.append(("fig2_nonreplay", wall(m)))
         w("## Fig. 2: learning without replay, τe = 1 s, η = 0.01 (20 × 20)\n")
         w("| preset | trial 1 mean | trials to within 25 % of the last-10 mean | last-10 mean (median) | s.d. trials 1–10 / 11–20 | stuck |\n|---|---|---|---|---|---|")
         for preset in ("reference", "paper"):
-            c = cond(arr, meta, preset)
+            c = sw.find(preset)
             if not c:
                 continue
-            t = arr[c]
-            mc = t.mean(0)
-            target = last10(t).mean()
+            t = sw.t[c]
+            mc = results.trial_means(t)
+            target = results.mean(results.last10(t))
             k = next((i + 1 for i in range(len(mc)) if all(v <= 1.25 * target for v in mc[i:])), len(mc))
-            sd = t.std(0, ddof=1)
-            w("| %s | %.1f s | %d | %.2f s (%.2f) | %.1f / %.1f s | %d |" % (preset, mc[0], k, target, np.median(last10(t)), sd[:10].mean(), sd[10:].mean(), stuck(t, c)))
+            w("| %s | %.1f s | %d | %.2f s (%.2f) | %.1f / %.1f s | %d |" % (
+                preset, mc[0], k, target, results.median(results.last10(t)), results.mean_sd(t, 0, 10),
+                results.mean_sd(t, 10, None), results.stuck(sw.out[c])))
             claims.append((preset, "Without replay (τe = 1 s, η = 0.01) the time to goal approaches its asymptote after about 5 trials", k <= 8,
                            "within 25 %% of the asymptote from trial %d" % k))
         w(fig(d, "fig2_nonreplay_reference", "Fig. 2A (reference preset): time to goal, mean and s.d. over 20 experiments"))
@@ -178,18 +140,18 @@ def main(sweeps, validation):
         d = os.path.join(sweeps, name)
         if not os.path.exists(os.path.join(d, "stats.json")):
             continue
-        s, m, arr, meta = load(d)
+        s, m, sw = load(d)
         walls.append((name, wall(m)))
         w("## Fig. 3%s: τe = %s s, replay vs non-replay across η (40 × 20)\n" % (" (supplementary)" if tau == "0.2" else "", tau))
         w("| preset | η | replay mean (median) | stuck | non-replay mean (median) | stuck | ratio | p |\n|---|---|---|---|---|---|---|---|")
         for preset in ("reference", "paper"):
             ratios = {}
             for eta in ("0.01", "0.1", "1", "10"):
-                a = cond(arr, meta, preset, **{"learn.eta": eta, "replay.enabled": "true"})
-                b = cond(arr, meta, preset, **{"learn.eta": eta, "replay.enabled": "false"})
+                a = sw.find(preset, **{"learn.eta": eta, "replay.enabled": "true"})
+                b = sw.find(preset, **{"learn.eta": eta, "replay.enabled": "false"})
                 if not a or not b:
                     continue
-                r = cmp_row(arr, a, b)
+                r = cmp_row(sw, a, b)
                 ratios[eta] = (r[6], r[7], r[0], r[3])
                 w("| %s | %s | %.2f s (%.2f) | %d | %.2f s (%.2f) | %d | %.2f | %.3g |" % (preset, eta, *r))
             if tau == "0.04" and ratios:
@@ -221,7 +183,7 @@ def main(sweeps, validation):
     # ---- Fig. 5
     d = os.path.join(sweeps, "fig5_grid")
     if os.path.exists(os.path.join(d, "stats.json")):
-        s, m, arr, meta = load(d)
+        s, m, sw = load(d)
         walls.append(("fig5_grid", wall(m)))
         w("## Fig. 5: the parameter grid (40 × 20 per condition)\n")
         w("Mean of the last 10 trials, replay / non-replay (ratio); the 10-trial average s.d. is in `%s/summary.csv`.\n" % os.path.relpath(d, ROOT))
@@ -232,12 +194,12 @@ def main(sweeps, validation):
             for tau in ("0.04", "0.2", "1", "5"):
                 cells = []
                 for eta in ("0.001", "0.01", "0.1", "1", "10"):
-                    a = cond(arr, meta, preset, **{"learn.tau_e": tau, "learn.eta": eta, "replay.enabled": "true"})
-                    b = cond(arr, meta, preset, **{"learn.tau_e": tau, "learn.eta": eta, "replay.enabled": "false"})
+                    a = sw.find(preset, **{"learn.tau_e": tau, "learn.eta": eta, "replay.enabled": "true"})
+                    b = sw.find(preset, **{"learn.tau_e": tau, "learn.eta": eta, "replay.enabled": "false"})
                     if not a or not b:
                         cells.append("–")
                         continue
-                    r = cmp_row(arr, a, b)
+                    r = cmp_row(sw, a, b)
                     cells.append("%.1f / %.1f (%.2f%s)" % (r[0], r[3], r[6], "*" if r[7] < 0.05 else ""))
                     if tau in ("0.04", "0.2"):
                         small_help.append(r[6])
@@ -258,7 +220,7 @@ def main(sweeps, validation):
     # ---- Fig. 6
     d = os.path.join(sweeps, "fig6_best")
     if os.path.exists(os.path.join(d, "stats.json")):
-        s, m, arr, meta = load(d)
+        s, m, sw = load(d)
         walls.append(("fig6_best", wall(m)))
         w("## Fig. 6: the best cases (40 × 30)\n")
         w("Replay τe = 0.04 s, η = 1 against non-replay τe = 1 s, η = 0.01; paired experiments (same initial weights and start poses); a Wilcoxon signed-rank test per trial.\n")
@@ -269,21 +231,24 @@ def main(sweeps, validation):
             if not t:
                 continue
             a, b = t["replay"], t["no_replay"]
-            r = cmp_row(arr, a, b)
+            r = cmp_row(sw, a, b)
             sig = t["significant_trials"]
             late = [k for k in sig if k >= 19]
-            sd = arr[b].std(0, ddof=1)
+            tb = sw.t[b]
             w("| %s | %.2f s (%.2f) | %d | %.2f s (%.2f) | %d | %.2f | %s | %d of 12 | %.1f / %.1f s |" % (
-                preset, r[0], r[1], r[2], r[3], r[4], r[5], r[6], ", ".join(map(str, sig)) or "none", len(late), sd[:18].mean(), sd[18:].mean()))
-            better = [k for k in late if arr[a][:, k - 1].mean() < arr[b][:, k - 1].mean()]
+                preset, r[0], r[1], r[2], r[3], r[4], r[5], r[6], ", ".join(map(str, sig)) or "none", len(late),
+                results.mean_sd(tb, 0, 18), results.mean_sd(tb, 18, None)))
+            ma, mb = results.trial_means(sw.t[a]), results.trial_means(tb)
+            better = [k for k in late if ma[k - 1] < mb[k - 1]]
             early = [k for k in sig if k < 19]
             claims.append((preset, "Best cases: replay is significantly better in most of trials 19–30 (published 8 of 12) and in none of trials 1–18",
                            len(better) >= 6 and len(early) <= 2,
                            "replay significantly better in %d of trials 19–30 (%d significant, either way); %d significant in trials 1–18"
                            % (len(better), len(late), len(early))))
             plines.append("Per-trial p-values, %s preset: " % preset + ", ".join("%d: %.2g" % (i + 1, p_) for i, p_ in enumerate(t["p_per_trial"])))
-            claims.append((preset, "Best cases: the non-replay model becomes unstable in late trials (larger spread)", sd[18:].mean() > 1.2 * sd[:18][-6:].mean(),
-                           "non-replay s.d. %.1f s (trials 13–18) vs %.1f s (19–30)" % (sd[12:18].mean(), sd[18:].mean())))
+            early_sd, late_sd = results.mean_sd(tb, 12, 18), results.mean_sd(tb, 18, None)
+            claims.append((preset, "Best cases: the non-replay model becomes unstable in late trials (larger spread)", late_sd > 1.2 * early_sd,
+                           "non-replay s.d. %.1f s (trials 13–18) vs %.1f s (19–30)" % (early_sd, late_sd)))
         for line in plines:
             w("\n" + line + "\n")
         w("\nPublished: significant differences in 8 of the last 12 trials (19–30), none in trials 1–18; the non-replay model becomes unstable.\n")
@@ -293,21 +258,22 @@ def main(sweeps, validation):
     # ---- the clocks
     d = os.path.join(sweeps, "clock")
     if os.path.exists(os.path.join(d, "stats.json")):
-        s, m, arr, meta = load(d)
+        s, m, sw = load(d)
         walls.append(("clock", wall(m)))
         w("## The two clocks: robot time per network iteration (reference preset, τe = 1 s, η = 0.01, 40 × 30)\n")
         w("The published times count 0.01 s per network iteration while the robot moved in Gazebo's time "
           "(docs/model.md §N8.8). `protocol.robot_time_per_iteration` sets how far the robot moves per iteration.\n")
         w("| robot s per iteration | replay: trial 1, last-10 mean | non-replay: trial 1, last-10 mean | ratio |\n|---|---|---|---|")
         best = None
-        for rt in sorted({meta[c]["protocol.robot_time_per_iteration"] for c in arr}, key=float):
-            a = cond(arr, meta, "reference", **{"protocol.robot_time_per_iteration": rt, "replay.enabled": "true"})
-            b = cond(arr, meta, "reference", **{"protocol.robot_time_per_iteration": rt, "replay.enabled": "false"})
+        for rt in sorted({sw.settings[c]["protocol.robot_time_per_iteration"] for c in sw.conditions}, key=float):
+            a = sw.find("reference", **{"protocol.robot_time_per_iteration": rt, "replay.enabled": "true"})
+            b = sw.find("reference", **{"protocol.robot_time_per_iteration": rt, "replay.enabled": "false"})
             if not a or not b:
                 continue
-            la, lb = last10(arr[a]).mean(), last10(arr[b]).mean()
-            w("| %s | %.1f s, %.2f s | %.1f s, %.2f s | %.2f |" % (rt, arr[a][:, 0].mean(), la, arr[b][:, 0].mean(), lb, la / lb))
-            err = abs(arr[b][:, 0].mean() - 27.5) + abs(lb - 6.21)
+            r = results.compare(sw.t[a], sw.t[b])
+            fa, fb = results.mean(sw.t[a][:, 0]), results.mean(sw.t[b][:, 0])
+            w("| %s | %.1f s, %.2f s | %.1f s, %.2f s | %.2f |" % (rt, fa, r["ra"], fb, r["nb"], r["ratio"]))
+            err = abs(fb - 27.5) + abs(r["nb"] - 6.21)
             if best is None or err < best[0]:
                 best = (err, rt)
         if best:
@@ -318,12 +284,12 @@ def main(sweeps, validation):
     # ---- reversal learning (a new experiment)
     d = os.path.join(sweeps, "reversal")
     if os.path.exists(os.path.join(d, "stats.json")):
-        s, m, arr, meta = load(d)
+        s, m, sw = load(d)
         walls.append(("reversal", wall(m)))
         rv = s["reversal"]["reference"]
         move = rv["move_after_trial"]
-        cfg = m["conditions"][next(iter(arr))]["config"]
-        n = next(iter(arr.values())).shape
+        cfg = sw.config(sw.conditions[0])
+        n = sw.t[sw.conditions[0]].shape
         w("## Reversal learning: the goal moves (new; the paper has no such experiment)\n")
         w("`experiments/reversal.ini`: reference preset, fast engine, %d paired experiments × %d trials; the goal "
           "square is at (%s, %s) for trials 1–%d and at (%s, %s) from trial %d on (`task.kind = reversal`). Each "
@@ -340,7 +306,7 @@ def main(sweeps, validation):
         for c, r in rv["conditions"].items():
             w("| %s | %.1f s | %.1f s | %d of %d | %.1f s | %d |" % (r["label"], r["before_mean"], r["after_mean"],
                                                               r["first_after_timeouts"], r["experiments"], r["last10_mean"],
-                                                              stuck(arr[c], c)))
+                                                              results.stuck(sw.out[c])))
         w("\n**Each mechanism against no replay** (after-move ratio; Wilcoxon on the per-experiment means of the "
           "trials after the move; per-trial p < 0.05, uncorrected):\n")
         for c, t in rv["tests"].items():
@@ -379,8 +345,8 @@ def main(sweeps, validation):
         vd = os.path.join(validation, "fig6_cvode")
         ed = os.path.join(validation, "fig6_euler")
         if os.path.exists(os.path.join(vd, "stats.json")) and os.path.exists(os.path.join(ed, "stats.json")):
-            sv, mv, av, metav = load(vd)
-            se, me, ae, metae = load(ed)
+            sv, mv, av = load(vd)
+            se, me, ae = load(ed)
             w("## Does the integrator change the conclusions? (Fig. 6 best cases, reference preset, same seeds)\n")
             w("| engine | replay last-10 mean | non-replay last-10 mean | ratio | significant trials 19–30 | wall time |\n|---|---|---|---|---|---|")
             for label, s_, a_, m_ in (("published 10 ms loop", se, ae, me), ("CVODE rtol 1e-6 (continuous model)", sv, av, mv)):

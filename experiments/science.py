@@ -6,24 +6,25 @@ usage: science.py SWEEPS_DIR [VALIDATION_DIR]  -> prints the markdown; figures i
 (experiments/report.py calls sections(); this entry point is for a quick look.)
 
 Every number is computed here from the sweep directories scripts/results.sh writes (configs in
-experiments/); statistics by scipy. Paired tests pair experiment k of two conditions (the
-sweeps are paired: same initial weights and start poses).
+experiments/), with revreplay.results (python/revreplay/results.py: the reading of a sweep, the
+last-10 mean, stuck, the comparison of two conditions, the Wilcoxon tests and their corrections,
+defined once for every report). Paired tests pair experiment k of two conditions (the sweeps are
+paired: same initial weights and start poses).
 """
-import json
 import os
 import sys
-import warnings
 
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-from scipy import stats  # noqa: E402
 
-warnings.filterwarnings("ignore", message="Exact p-value calculation")
-warnings.filterwarnings("ignore", message="Sample size too small for normal approximation")
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "python"))
+from revreplay import results  # noqa: E402  (pure Python: the reports' one definition of each number)
+# The statistics are revreplay.results' (named here too, for the reports and their tests).
+from revreplay.results import Sweep, bh, bootstrap_ci, holm, last10, last10_test, per_trial_p, rank_biserial, stuck, wilcoxon  # noqa: E402,F401
+
 FIGS = os.path.join(ROOT, "docs", "figures")
 TAUS = ("0.04", "0.2", "1", "5")
 ETAS = ("0.001", "0.01", "0.1", "1", "10")
@@ -33,50 +34,6 @@ ENGINES = (("fast", "fast engine (kinematic body, published 10 ms loop)"),
 
 # ---------------------------------------------------------------------------------------------
 # Data
-class Sweep:
-    """A sweep directory: per condition, arrays [experiment, trial] of time to goal and timeouts."""
-
-    def __init__(self, d):
-        self.dir = d
-        self.manifest = json.load(open(os.path.join(d, "manifest.json")))
-        df = pd.read_csv(os.path.join(d, "trials_all.csv"), dtype={"condition": str}, low_memory=False)
-        self.t, self.out = {}, {}
-        for c, g in df.groupby("condition", sort=False):
-            g = g.sort_values(["experiment", "trial"])
-            ne, nt = g["experiment"].nunique(), g["trial"].nunique()
-            self.t[c] = g["time_to_goal_s"].to_numpy().reshape(ne, nt)
-            self.out[c] = g["timed_out"].to_numpy().reshape(ne, nt).astype(bool)
-
-    def config(self, c):
-        return self.manifest["conditions"][c]["config"]
-
-    def find(self, **kv):
-        """The condition whose resolved config has every key = value (values compared as floats
-        when they parse), or None."""
-        for c in self.t:
-            cfg = self.config(c)
-            if all(same(cfg.get(k), v) for k, v in kv.items()):
-                return c
-        return None
-
-    def wall(self):
-        return self.manifest.get("run", {}).get("wall_seconds", float("nan"))
-
-    def simulated(self):
-        return self.manifest.get("run", {}).get("simulated_seconds", float("nan"))
-
-
-def same(a, b):
-    if a is None:
-        return False
-    if isinstance(a, bool) or isinstance(b, bool) or str(b) in ("true", "false"):
-        return str(a).lower() == str(b).lower()
-    try:
-        return float(a) == float(b)
-    except (TypeError, ValueError):
-        return str(a) == str(b)
-
-
 def open_sweep(sweeps, name):
     d = os.path.join(sweeps, name)
     if not os.path.exists(os.path.join(d, "trials_all.csv")) or not os.path.exists(os.path.join(d, "manifest.json")):
@@ -86,86 +43,10 @@ def open_sweep(sweeps, name):
 
 # ---------------------------------------------------------------------------------------------
 # Statistics
-def last10(t):
-    return t[:, -min(10, t.shape[1]):].mean(1)
-
-
-def stuck(out):
-    """Experiments timing out in at least 8 of their last 10 trials (docs/model.md §N8.7)."""
-    return int((out[:, -min(10, out.shape[1]):].sum(1) >= 8).sum())
-
-
-def wilcoxon(a, b):
-    """Paired two-sided Wilcoxon signed-rank p (1 when every pair is equal)."""
-    if np.all(a == b):
-        return 1.0
-    try:
-        return float(stats.wilcoxon(a, b).pvalue)
-    except ValueError:
-        return 1.0
-
-
-def holm(p):
-    """Holm step-down adjusted p-values."""
-    p = np.asarray(p, float)
-    n = len(p)
-    order = np.argsort(p)
-    adj = np.empty(n)
-    running = 0.0
-    for rank, i in enumerate(order):
-        running = max(running, (n - rank) * p[i])
-        adj[i] = min(1.0, running)
-    return adj
-
-
-def bh(p):
-    """Benjamini-Hochberg adjusted p-values (false discovery rate)."""
-    p = np.asarray(p, float)
-    n = len(p)
-    order = np.argsort(p)[::-1]
-    adj = np.empty(n)
-    running = 1.0
-    for k, i in enumerate(order):
-        rank = n - k
-        running = min(running, p[i] * n / rank)
-        adj[i] = running
-    return adj
-
-
-def rank_biserial(a, b):
-    """Matched-pairs rank-biserial correlation of a - b: +1 when every a > b, -1 when every a < b."""
-    d = a - b
-    d = d[d != 0]
-    if len(d) == 0:
-        return 0.0
-    r = stats.rankdata(np.abs(d))
-    return float((r[d > 0].sum() - r[d < 0].sum()) / r.sum())
-
-
-def bootstrap_ci(a, b, stat, seed=14, n=9999):
-    res = stats.bootstrap((a, b), stat, paired=True, vectorized=False, n_resamples=n, method="percentile",
-                          random_state=np.random.default_rng(seed))
-    return float(res.confidence_interval.low), float(res.confidence_interval.high)
-
-
 def compare(sw, a, b, n=None):
     """replay condition a against non-replay b (their first n experiments): last-10 means,
-    medians, stuck, ratio, paired p, timeout fractions."""
-    ta, tb, oa, ob = sw.t[a][:n], sw.t[b][:n], sw.out[a][:n], sw.out[b][:n]
-    la, lb = last10(ta), last10(tb)
-    return dict(ra=la.mean(), rma=np.median(la), sa=stuck(oa), nb=lb.mean(), nmb=np.median(lb),
-                sb=stuck(ob), ratio=la.mean() / lb.mean(), p=wilcoxon(la, lb), toa=oa.mean(), tob=ob.mean(), n=len(la))
-
-
-def last10_test(ta, tb):
-    """The pre-specified paired test of the per-experiment last-10 means: -> (la, lb, p, (lo, hi), rank-biserial),
-    with the bootstrap 95 % interval of the mean paired difference."""
-    la, lb = last10(ta), last10(tb)
-    return la, lb, wilcoxon(la, lb), bootstrap_ci(la, lb, lambda x, y: np.mean(x - y)), rank_biserial(la, lb)
-
-
-def per_trial_p(ta, tb):
-    return np.array([wilcoxon(ta[:, k], tb[:, k]) for k in range(ta.shape[1])])
+    medians, stuck, ratio, paired p, timeout fractions (revreplay.results.compare)."""
+    return results.compare(sw.t[a][:n], sw.t[b][:n], sw.out[a][:n], sw.out[b][:n])
 
 
 def save(fig, name):
@@ -189,10 +70,10 @@ def grid_cell(sw, tau, eta):
 
 def fig2_row(sw, c):
     t = sw.t[c]
-    mc = t.mean(0)
-    target = last10(t).mean()
+    mc = results.trial_means(t)
+    target = results.mean(last10(t))
     k = next((i + 1 for i in range(len(mc)) if all(v <= 1.25 * target for v in mc[i:])), len(mc))
-    return mc[0], k, target, np.median(last10(t)), stuck(sw.out[c])
+    return mc[0], k, target, results.median(last10(t)), stuck(sw.out[c])
 
 
 def best_case(sw, n):
@@ -200,13 +81,13 @@ def best_case(sw, n):
     a, b = sw.find(**{"replay.enabled": "true"}), sw.find(**{"replay.enabled": "false"})
     ta, tb = sw.t[a][:n], sw.t[b][:n]
     p = per_trial_p(ta, tb)
-    better = [k + 1 for k in range(len(p)) if p[k] < 0.05 and ta[:, k].mean() < tb[:, k].mean()]
-    la, lb = last10(ta), last10(tb)
-    sd = tb.std(0, ddof=1)
+    ma, mb = results.trial_means(ta), results.trial_means(tb)
+    better = [k + 1 for k in range(len(p)) if p[k] < 0.05 and ma[k] < mb[k]]
+    r = compare(sw, a, b, n)
     return dict(a=a, b=b, p=p, better=better, late=[k for k in better if k >= 19], early=[k for k in better if k < 19],
-                sig_any=[k + 1 for k in range(len(p)) if p[k] < 0.05], ratio=la.mean() / lb.mean(), ra=la.mean(),
-                nb=lb.mean(), sd_early=sd[12:18].mean(), sd_late=sd[18:].mean(), pl=wilcoxon(la, lb),
-                sa=stuck(sw.out[a][:n]), sb=stuck(sw.out[b][:n]))
+                sig_any=[k + 1 for k in range(len(p)) if p[k] < 0.05], ratio=r["ratio"], ra=r["ra"],
+                nb=r["nb"], sd_early=results.mean_sd(tb, 12, 18), sd_late=results.mean_sd(tb, 18, None), pl=r["p"],
+                sa=r["sa"], sb=r["sb"])
 
 
 def claims_for(grid, best):
@@ -485,25 +366,26 @@ def scale_section(sweeps):
         for n in sorted({n for n in NS if n <= ntot} | {ntot}):
             ta, tb = sw.t[a][:n], sw.t[b][:n]
             p = per_trial_p(ta, tb)
-            better = np.array([ta[:, i].mean() < tb[:, i].mean() for i in range(ta.shape[1])])
+            better = results.trial_means(ta) < results.trial_means(tb)
             sets = {}
             for lab, q in (("raw", p), ("holm", holm(p)), ("bh", bh(p))):
                 sig = (q < 0.05) & better
                 sets[lab] = ([i + 1 for i in range(len(q)) if sig[i] and i + 1 >= 19], [i + 1 for i in range(len(q)) if sig[i] and i + 1 < 19])
             la, lb, pl, (lo, hi), rb = last10_test(ta, tb)
             curves[k].append((n, pl, [len(sets[x][0]) for x in ("raw", "holm", "bh")], p))
+            ra, rb_ = results.mean(la), results.mean(lb)
             w.append("| %s | %d | %.2f s | %.2f s | %.3f | %.2f s [%.2f, %.2f] | %.2f | %.2g | %d / %d / %d | %d / %d / %d |" % (
-                k, n, la.mean(), lb.mean(), la.mean() / lb.mean(), (la - lb).mean(), lo, hi, rb, pl,
+                k, n, ra, rb_, ra / rb_, (la - lb).mean(), lo, hi, rb, pl,
                 len(sets["raw"][0]), len(sets["holm"][0]), len(sets["bh"][0]),
                 len(sets["raw"][1]), len(sets["holm"][1]), len(sets["bh"][1])))
             if n == ntot:
-                verdict.append((k, n, la.mean() / lb.mean(), (la - lb).mean(), lo, hi, pl, sets, p))
+                verdict.append((k, n, ra / rb_, (la - lb).mean(), lo, hi, pl, sets, p))
         # 25 disjoint blocks of 40: how often does a 40-experiment study see >= 8 of 12?
         if ntot >= 80:
             counts = []
             for s0 in range(0, ntot - 39, 40):
                 pb = per_trial_p(sw.t[a][s0:s0 + 40], sw.t[b][s0:s0 + 40])
-                bb = [sw.t[a][s0:s0 + 40, i].mean() < sw.t[b][s0:s0 + 40, i].mean() for i in range(30)]
+                bb = results.trial_means(sw.t[a][s0:s0 + 40]) < results.trial_means(sw.t[b][s0:s0 + 40])
                 counts.append(sum(1 for i in range(18, 30) if pb[i] < 0.05 and bb[i]))
             curves[k + "_blocks"] = counts
     w.append("")
@@ -546,13 +428,14 @@ def tau1_scale_section(sweeps):
              "Same tests as the best cases at scale.\n")
     w.append("| N | replay last-10 | non-replay last-10 | ratio | mean difference [95 % CI] | rank-biserial | p (last-10) | stuck (replay / non-replay) |\n"
              "|---|---|---|---|---|---|---|---|")
+    ra, rb_ = results.mean(la), results.mean(lb)
     w.append("| %d | %.2f s | %.2f s | %.3f | %.2f s [%.2f, %.2f] | %.2f | %.2g | %d / %d |" % (
-        n, la.mean(), lb.mean(), la.mean() / lb.mean(), (la - lb).mean(), lo, hi, rb, pl,
+        n, ra, rb_, ra / rb_, (la - lb).mean(), lo, hi, rb, pl,
         stuck(sw.out[a][:n]), stuck(sw.out[b][:n])))
     ratios, ps = [], []
     for s0 in range(0, n - 39, 40):
         xa, xb = la[s0:s0 + 40], lb[s0:s0 + 40]
-        ratios.append(xa.mean() / xb.mean())
+        ratios.append(results.mean(xa) / results.mean(xb))
         ps.append(wilcoxon(xa, xb))
     ratios, ps = np.array(ratios), np.array(ps)
     w.append("")
@@ -566,7 +449,7 @@ def tau1_scale_section(sweeps):
         "**It holds**: p = %.2g at N = %d." % (pl, n) if holds else
         "**No.** Replay is %.1f %% %s over the last 10 trials (p = %.2g at N = %d). The effect is small, so unpaired "
         "40-experiment comparisons like the grid's often miss it; paired ones of the same size find it most of the time."
-        % (abs(1 - la.mean() / lb.mean()) * 100, "faster" if la.mean() < lb.mean() else "slower", pl, n)))
+        % (abs(1 - ra / rb_) * 100, "faster" if ra < rb_ else "slower", pl, n)))
     return w
 
 
@@ -626,8 +509,8 @@ def per_trial_plot(sws):
         p = holm(per_trial_p(ta, tb))
         x = np.arange(1, ta.shape[1] + 1)
         ax[0].semilogy(x, np.maximum(p, 1e-300), "o-", ms=3, label="%s engine (N = %d)" % (k, n))
-        l1, = ax[1].plot(x, ta.mean(0), lw=2, label="%s, replay" % k)
-        ax[1].plot(x, tb.mean(0), lw=2, ls="--", color=l1.get_color(), label="%s, non-replay" % k)
+        l1, = ax[1].plot(x, results.trial_means(ta), lw=2, label="%s, replay" % k)
+        ax[1].plot(x, results.trial_means(tb), lw=2, ls="--", color=l1.get_color(), label="%s, non-replay" % k)
     ax[0].axhline(0.05, color="grey", lw=1)
     ax[0].axvspan(18.5, 30.5, color="grey", alpha=0.1)
     ax[0].set_xlabel("trial")

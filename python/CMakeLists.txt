@@ -12,7 +12,7 @@ set_target_properties(revreplay_python PROPERTIES OUTPUT_NAME _core
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/revreplay)
 target_link_libraries(revreplay_python PRIVATE revreplay_core)
 
-set(REVREPLAY_PY_FILES revreplay/__init__.py)
+set(REVREPLAY_PY_FILES revreplay/__init__.py revreplay/results.py)
 foreach(f ${REVREPLAY_PY_FILES})
   configure_file(${f} ${CMAKE_BINARY_DIR}/python/${f} COPYONLY)
 endforeach()

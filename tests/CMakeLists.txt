@@ -61,7 +61,11 @@ if(TARGET revreplay_python)
   # given twice; and no number depends on the process's locale (needs de_DE.UTF-8: setup.sh).
   add_test(NAME Python.ArgumentsAsStrictAsTheCli COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/arguments_test.py)
   add_test(NAME Python.LocaleIndependence COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/locale_test.py)
-  set_tests_properties(Python.ArgumentsAsStrictAsTheCli Python.LocaleIndependence PROPERTIES
+  # revreplay.results: summary.csv's numbers to the bit, stuck from the flag, conditions matched by
+  # meaning, each trial's goal, and no report script with definitions of its own.
+  add_test(NAME Python.ResultsOneDefinition COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/results_test.py
+           $<TARGET_FILE:revreplay> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Python.ArgumentsAsStrictAsTheCli Python.LocaleIndependence Python.ResultsOneDefinition PROPERTIES
                        ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python" TIMEOUT 600)
   add_test(NAME Python.ExampleRuns
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/examples/replay_vs_no_replay.py --experiments 2 --trials 4 --out ${CMAKE_CURRENT_BINARY_DIR}/example_out)

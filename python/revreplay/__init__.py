@@ -29,10 +29,10 @@ import numpy as np
 
 try:
     from . import _core
-except ImportError as _missing:  # the compiled core is not built here
+except ImportError as _missing:  # the compiled core is not built here; revreplay.results needs none
     _core, _CORE_MISSING = None, _missing
 
-__all__ = ["params", "trace", "run", "MazeEnv", "NumericalError", "__version__"]
+__all__ = ["params", "trace", "run", "MazeEnv", "NumericalError", "results", "__version__"]
 
 if _core is not None:
     __version__ = _core.__version__
@@ -57,7 +57,8 @@ else:
 def _need_core():
     if _core is None:
         raise ImportError("revreplay's compiled core (revreplay._core) is not importable (%s): build it "
-                          "(cmake --build build) and use PYTHONPATH=build/python, or install it" % _CORE_MISSING)
+                          "(cmake --build build) and use PYTHONPATH=build/python, or install it; revreplay.results "
+                          "works without it" % _CORE_MISSING)
     return _core
 
 
@@ -240,7 +241,7 @@ def run(preset: str = "reference", replay: bool | None = None, tau_e: float | No
     Returns a pandas.DataFrame with the columns of trials.csv (experiment, trial, time_to_goal_s,
     timed_out, wall_hits, random_walk_fraction, mean_action_magnitude, replays, robot_time_s,
     pinned_s, goal_x, goal_y), equal bit for bit to ``revreplay run``'s trials.csv for the same
-    arguments.
+    arguments; revreplay.results reads and summarises it (last-10 mean, stuck, comparisons).
     Raises TypeError for an unknown keyword or an argument of the wrong type, ValueError for a
     bad or out-of-range value or a key given twice (see params()).
     df.attrs holds "config" (every resolved parameter) and "failures" [(experiment, message)]
@@ -343,3 +344,6 @@ class MazeEnv:
 
     def __exit__(self, *exc):
         self.close()
+
+
+from . import results  # noqa: E402  (pure Python: reading and summarising outputs)
