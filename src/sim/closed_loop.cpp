@@ -54,13 +54,6 @@ std::vector<double> initial_weights(const model::Params& p, const model::Network
 // The shuffled replay's stream: per condition, like the decisions' noise.
 Rng replay_stream(const ExperimentSpec& spec) { return Rng(spec.seed, {spec.condition, std::uint64_t(spec.index), kStreamReplay}); }
 
-// Where the trial's goal is, for its record (trials.csv's goal_x, goal_y).
-void set_goal(TrialRecord& r, const Task& task) {
-  const GoalRegion g = task.goal(r.trial);
-  r.goal_x = g.x;
-  r.goal_y = g.y;
-}
-
 // Per-trial statistics of the decisions.
 struct DecisionStats {
   int n = 0, walk = 0;
@@ -220,7 +213,7 @@ class ReferenceLoop {
     if (obs_) obs_->trial_start(spec_, trial, W());
     rec.experiment = spec_.index;
     rec.trial = trial;
-    set_goal(rec, task_);
+    rec.goal_x = task_.goal(trial).x, rec.goal_y = task_.goal(trial).y;  // where the task put it
     while (true) {
       if (stopped()) return false;
       const body::Pose q = body_->pose();
@@ -604,7 +597,7 @@ class ContinuousLoop {
     TrialRecord rec;
     rec.experiment = spec_.index;
     rec.trial = trial;
-    set_goal(rec, task_);
+    rec.goal_x = task_.goal(trial).x, rec.goal_y = task_.goal(trial).y;  // where the task put it
     DecisionStats ds;
     pins_.reset();
     double explore = 0, next_decision = p_.decision_interval;
