@@ -112,7 +112,7 @@ void signal_hook(const sim::ExperimentSpec& e, int trial, const std::string& nam
 // Records one experiment's trajectories and weights into memory; written when it finishes.
 class Recorder final : public sim::ExperimentObserver {
  public:
-  Recorder(const RunSpec& s, std::atomic<long>& trials_done) : spec_(s), trials_done_(trials_done) {}
+  Recorder(const Recording& s, std::atomic<long>& trials_done) : spec_(s), trials_done_(trials_done) {}
   void trial_start(const sim::ExperimentSpec& e, int trial, const double* W) override {
     signal_hook(e, trial, "trial_start");
     if (spec_.record_weights && trial == 1) weights_.emplace_back(0, std::vector<double>(W, W + model::kSyn));
@@ -230,7 +230,7 @@ class Recorder final : public sim::ExperimentObserver {
   }
   void write_activity_h5();
 
-  const RunSpec& spec_;
+  const Recording& spec_;
   std::atomic<long>& trials_done_;
   std::string act_base_, act_line_;
   int experiment_ = 0;
@@ -363,14 +363,7 @@ ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::a
   std::mutex mu;
   const auto job = [&](std::size_t i) {
     const Item& it = items[i];
-    RunSpec rs;  // what the recorder needs to know
-    rs.record_trajectory = it.record_trajectory;
-    rs.record_weights = it.record_weights;
-    rs.record_activity = it.record_activity;
-    rs.activity_dt = it.activity_dt;
-    rs.activity_format = it.activity_format;
-    rs.activity_attrs = it.activity_attrs;
-    Recorder rec(rs, trials_done);
+    Recorder rec(it, trials_done);
     rec.set_activity(it.dir + "/activity", it.spec.index, it.record_activity ? &cells.at(it.dir) : nullptr);
     sim::ExperimentResult r = sim::run_experiment(*it.params, it.spec, &rec, &stop);
     if (r.interrupted) return false;
@@ -424,15 +417,10 @@ RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop) {
       continue;
     }
     Item it;
+    static_cast<Recording&>(it) = spec;
     it.params = &spec.params;
     it.dir = spec.out;
     it.spec = experiment_spec(spec, k);
-    it.record_trajectory = spec.record_trajectory;
-    it.record_weights = spec.record_weights;
-    it.record_activity = spec.record_activity;
-    it.activity_dt = spec.activity_dt;
-    it.activity_format = spec.activity_format;
-    it.activity_attrs = spec.activity_attrs;
     it.digest = digest;
     items.push_back(it);
   }

@@ -36,9 +36,8 @@ struct Experiments {
   int threads = 1;
 };
 
-// A run into a directory (`revreplay run`).
-struct RunSpec : Experiments {
-  std::string out;                 // directory
+// What a run records beside its trials.
+struct Recording {
   bool record_trajectory = false;  // DIR/trajectories/exp_<k>.csv
   bool record_weights = false;     // DIR/weights/exp_<k>_trial_<n>.csv (n = 0: initial)
   // DIR/activity/exp_<k>.csv (+ _events.csv) or exp_<k>.h5, and DIR/activity/cells.csv: pose,
@@ -47,6 +46,11 @@ struct RunSpec : Experiments {
   double activity_dt = 0.01;
   ActivityFormat activity_format = ActivityFormat::csv;
   std::string activity_attrs;      // JSON stored in every HDF5 activity file (attribute "run")
+};
+
+// A run into a directory (`revreplay run`).
+struct RunSpec : Experiments, Recording {
+  std::string out;                 // directory
   bool resume = false;
   bool quiet = false;              // no progress line
   std::string label;               // progress prefix
@@ -69,14 +73,10 @@ struct RunOutcome {
 };
 
 // One experiment to run: its parameters, its directory (parts/ and recordings), its spec.
-struct Item {
+struct Item : Recording {
   const model::Params* params = nullptr;
   std::string dir;
   sim::ExperimentSpec spec;
-  bool record_trajectory = false, record_weights = false, record_activity = false;
-  double activity_dt = 0.01;
-  ActivityFormat activity_format = ActivityFormat::csv;
-  std::string activity_attrs;
   std::string digest;  // config SHA-256 written at the top of the part
 };
 

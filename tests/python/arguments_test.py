@@ -50,6 +50,18 @@ def call(name, **kw):
 FUNCTIONS = ("run", "trace", "params", "MazeEnv")
 
 
+def refused(test, table, values, error=TypeError):
+    """Every function x argument of `table` x value raises `error` naming the argument (never
+    pybind11's signature dump)."""
+    for name, args in table.items():
+        for arg, bad in itertools.product(args, values):
+            with test.subTest(function=name, argument=arg, value=bad):
+                with test.assertRaises(error) as e:
+                    call(name, **{arg: bad})
+                test.assertIn(arg, str(e.exception))
+                test.assertNotIn(SIGNATURE_DUMP, str(e.exception))
+
+
 def keywords(name):
     f = {"run": revreplay.run, "trace": revreplay.trace, "params": revreplay.params,
          "MazeEnv": revreplay.MazeEnv.__init__}[name]
@@ -104,13 +116,7 @@ class NonIntegerIsTypeError(unittest.TestCase):
                 call("run", **kw)
 
     def test_every_integer_argument_refuses_every_non_integer(self):
-        for name, args in INTEGERS.items():
-            for arg, bad in itertools.product(args, NOT_INTEGERS):
-                with self.subTest(function=name, argument=arg, value=bad):
-                    with self.assertRaises(TypeError) as e:
-                        call(name, **{arg: bad})
-                    self.assertIn(arg, str(e.exception))
-                    self.assertNotIn(SIGNATURE_DUMP, str(e.exception))
+        refused(self, INTEGERS, NOT_INTEGERS)
 
     def test_numpy_integers_are_integers(self):
         a = call("run", trials=np.int64(2), seed=np.uint8(3), threads=np.int32(1))
@@ -130,12 +136,7 @@ class NonBooleanIsTypeError(unittest.TestCase):
             call("run", record_activity=1)
 
     def test_every_boolean_argument_refuses_every_non_boolean(self):
-        for name, args in BOOLEANS.items():
-            for arg, bad in itertools.product(args, NOT_BOOLEANS):
-                with self.subTest(function=name, argument=arg, value=bad):
-                    with self.assertRaises(TypeError) as e:
-                        call(name, **{arg: bad})
-                    self.assertIn(arg, str(e.exception))
+        refused(self, BOOLEANS, NOT_BOOLEANS)
         for ok in (True, False, np.bool_(True), "on", "false"):  # a str is the command line's own text
             call("params", replay=ok)
 

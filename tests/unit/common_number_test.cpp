@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <locale>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -61,33 +62,27 @@ std::string comma_locale() {
   return "";
 }
 
-// Everything the checks below compare, computed in whatever locale is current.
-struct Observed {
-  std::vector<std::string> shortest, fixed, general;
-  std::vector<std::pair<bool, std::uint64_t>> parsed;  // the bits (NaN compares equal)
-  std::string reference, paper, overridden, sweep, part_row, range_message, real_range_message;
-};
-
-Observed observe() {
-  Observed o;
+// Everything the locale test compares, by name, as text (numbers as their bits or the text
+// written), computed in whatever locale is current.
+std::map<std::string, std::string> observe() {
+  std::map<std::string, std::string> o;
   for (double v : kValues) {
-    o.shortest.push_back(number_shortest(v));
-    o.fixed.push_back(number_fixed(v));
-    o.general.push_back(number_general(v, 3));
+    o["shortest"] += number_shortest(v) + " ";
+    o["fixed"] += number_fixed(v) + " ";
+    o["general"] += number_general(v, 3) + " ";
   }
   for (const std::string& t : kInputs) {
     double v = 0;
-    const bool ok = parse_real(t, v);
     std::uint64_t bits = 0;
-    std::memcpy(&bits, &v, sizeof bits);
-    o.parsed.emplace_back(ok, ok ? bits : 0);
+    if (parse_real(t, v)) std::memcpy(&bits, &v, sizeof bits);
+    o["parsed"] += parse_real(t, v) ? std::to_string(bits) + " " : "refused ";
   }
-  o.reference = io::params_json(io::resolve("reference", {}).params);
-  o.paper = io::params_json(io::resolve("paper", {}).params);
-  o.overridden = io::params_json(io::resolve("reference", {"learn.tau_e=0.04", "learn.eta = 2.5e-1"}).params);
+  o["reference"] = io::params_json(io::resolve("reference", {}).params);
+  o["paper"] = io::params_json(io::resolve("paper", {}).params);
+  o["overridden"] = io::params_json(io::resolve("reference", {"learn.tau_e=0.04", "learn.eta = 2.5e-1"}).params);
   const experiment::SweepConfig cfg = experiment::parse_sweep(
       "[sweep]\nexperiments = 2\ntrials = 3\n[set]\nnumerics.dt = 0.005\n[grid]\nlearn.eta = 0.01, 0.1\n", "locale.ini");
-  for (const auto& c : cfg.conditions) o.sweep += c.name + ":" + io::params_json(c.params) + "\n";
+  for (const auto& c : cfg.conditions) o["sweep"] += c.name + ":" + io::params_json(c.params) + "\n";
   sim::TrialRecord r;
   r.experiment = 1;
   r.trial = 1;
@@ -102,16 +97,16 @@ Observed observe() {
   experiment::parse_part(experiment::part_provenance_line(digest) + "\n" + experiment::trials_header() + "\n" +
                              experiment::trial_line(r) + "\n",
                          "part.csv", 1, 1, digest, back);
-  o.part_row = experiment::trial_line(back.at(0));
+  o["part_row"] = experiment::trial_line(back.at(0));
   try {
     experiment::check(experiment::kActivityDtRange, 0.00001, "activity_dt");
   } catch (const InputError& e) {
-    o.real_range_message = e.what();
+    o["real_range_message"] = e.what();
   }
   try {
     experiment::check(experiment::kTrialsRange, 0, "trials");
   } catch (const InputError& e) {
-    o.range_message = e.what();
+    o["range_message"] = e.what();
   }
   return o;
 }
@@ -161,13 +156,13 @@ TEST(LocaleIndependence, ACommaLocaleChangesNoNumber) {
   const std::string name = comma_locale();
   ASSERT_FALSE(name.empty()) << "no installed locale has a decimal comma: on Debian, uncomment de_DE.UTF-8 in "
                                 "/etc/locale.gen and run locale-gen (scripts/setup.sh does)";
-  const Observed c = observe();
+  const std::map<std::string, std::string> c = observe();
   std::locale::global(std::locale(name));  // also setlocale(LC_ALL, name)
   EXPECT_STRNE(std::localeconv()->decimal_point, ".");
   char probe[32];
   std::snprintf(probe, sizeof probe, "%.2f", 0.5);
   EXPECT_STREQ(probe, "0,50") << "the locale is in force for printf";
-  Observed l;
+  std::map<std::string, std::string> l;
   try {
     l = observe();
   } catch (...) {
@@ -176,18 +171,9 @@ TEST(LocaleIndependence, ACommaLocaleChangesNoNumber) {
   }
   std::locale::global(std::locale::classic());
   std::setlocale(LC_ALL, "C");
-  EXPECT_EQ(l.shortest, c.shortest);
-  EXPECT_EQ(l.fixed, c.fixed);
-  EXPECT_EQ(l.general, c.general);
-  EXPECT_EQ(l.parsed, c.parsed);
-  EXPECT_EQ(l.reference, c.reference);
-  EXPECT_EQ(l.paper, c.paper);
-  EXPECT_EQ(l.overridden, c.overridden);
-  EXPECT_EQ(l.sweep, c.sweep);
-  EXPECT_EQ(l.part_row, c.part_row);
-  EXPECT_EQ(c.part_row, "1,1,33.21,0,0,0.9242424242424242,0.4222985446292349,0,33.21000000000196,0,-0.6,0.3");
-  EXPECT_EQ(l.range_message, c.range_message);
-  EXPECT_EQ(c.range_message, "trials 0 must be in [1, 100000]");
-  EXPECT_EQ(l.real_range_message, c.real_range_message);
-  EXPECT_EQ(c.real_range_message, "activity_dt 0.000010 must be in [0.0001, 60] s");
+  ASSERT_EQ(l.size(), c.size());
+  for (const auto& [what, text] : c) EXPECT_EQ(l.at(what), text) << what;
+  EXPECT_EQ(c.at("part_row"), "1,1,33.21,0,0,0.9242424242424242,0.4222985446292349,0,33.21000000000196,0,-0.6,0.3");
+  EXPECT_EQ(c.at("range_message"), "trials 0 must be in [1, 100000]");
+  EXPECT_EQ(c.at("real_range_message"), "activity_dt 0.000010 must be in [0.0001, 60] s");
 }
