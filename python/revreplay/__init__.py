@@ -50,15 +50,14 @@ else:
     class NumericalError(ArithmeticError):
         """An integration failure (raised by the compiled core, which is not built here)."""
 
-    N_PLACE, N_ACTION = 100, 72
     _SHORTCUTS, _KINDS = {}, {}
 
 
 def _need_core():
     if _core is None:
-        raise ImportError("revreplay's compiled core (revreplay._core) is not importable (%s): build it "
-                          "(cmake --build build) and use PYTHONPATH=build/python, or install it; revreplay.results "
-                          "works without it" % _CORE_MISSING)
+        raise ImportError("revreplay's compiled core (_core) is not in %s: build it (cmake --build build) and use "
+                          "PYTHONPATH=build/python, or install it; revreplay.results works without it"
+                          % os.path.dirname(os.path.abspath(__file__))) from _CORE_MISSING
     return _core
 
 
@@ -207,6 +206,8 @@ def trace(trajectory, weights=None, preset: str = "reference", integrator: str |
     ov = _overrides(f, overrides, dict(shortcuts, integrator=integrator))
     seed = _integer(f, "seed", seed)
     sample_dt = _real(f, "sample_dt", sample_dt)
+    if snapshot_at is not None and not hasattr(snapshot_at, "__iter__"):
+        raise TypeError("%s(): snapshot_at must be a sequence of times, not %s" % (f, _what(snapshot_at)))
     snaps = [] if snapshot_at is None else [_real(f, "snapshot_at[%d]" % k, v) for k, v in enumerate(snapshot_at)]
     traj = np.ascontiguousarray(trajectory, dtype=np.float64)
     w = None if weights is None else np.ascontiguousarray(weights, dtype=np.float64)

@@ -6,7 +6,7 @@ argument of the kind, other spellings and values):
 - an unknown keyword is a TypeError naming it (never a bare KeyError);
 - a non-integer for an integer (a float, even 2.0; a bool; a str) is a TypeError naming the
   argument (run(trials=2.7) must not run 2 trials);
-- a non-bool for a bool is a TypeError naming the argument;
+- a non-bool for a bool is a TypeError naming the argument, and so is a non-number for a real;
 - a value of the wrong Python type for a parameter (overrides or a shortcut) is a TypeError
   naming the key;
 - an out-of-range integer is a ValueError naming the argument and its range (never pybind11's
@@ -44,6 +44,10 @@ def call(name, **kw):
     if name == "MazeEnv.reset":
         with revreplay.MazeEnv(**FAST) as env:
             return env.reset(**kw)
+    if name == "MazeEnv.step":
+        with revreplay.MazeEnv(**FAST) as env:
+            env.reset()
+            return env.step(**kw)
     raise AssertionError(name)
 
 
@@ -139,6 +143,23 @@ class NonBooleanIsTypeError(unittest.TestCase):
         refused(self, BOOLEANS, NOT_BOOLEANS)
         for ok in (True, False, np.bool_(True), "on", "false"):  # a str is the command line's own text
             call("params", replay=ok)
+
+
+REALS = {"run": ("activity_dt",), "trace": ("sample_dt",), "MazeEnv.step": ("heading",)}
+NOT_REALS = (True, np.bool_(False), "0.1", [0.1], 1j)
+
+
+class NonNumberIsTypeError(unittest.TestCase):
+    """The real arguments (and snapshot_at's times) take numbers, not bools or str."""
+
+    def test_every_real_argument_refuses_every_non_number(self):
+        refused(self, REALS, NOT_REALS)
+        for bad in (0.5, "1", [1, "x"], [True]):
+            with self.subTest(snapshot_at=bad):
+                with self.assertRaisesRegex(TypeError, "snapshot_at"):
+                    call("trace", snapshot_at=bad)
+        call("MazeEnv.step", heading=np.float32(1))
+        call("trace", sample_dt=np.float64(0.02), snapshot_at=(np.float64(0.5), 1))
 
 
 class WrongTypeForAParameterIsTypeError(unittest.TestCase):
