@@ -58,7 +58,8 @@ std::string params_json(const std::string& preset, const std::vector<std::string
 // An integer argument (a Python int of any size), InputError unless it is in the range (with
 // the range's own message, so a huge value is refused, not wrapped around).
 const py::int_& in_range(const py::int_& v, const experiment::IntRange& r) {
-  if (v < py::int_(r.lo) || v > py::int_(r.hi)) throw InputError(experiment::out_of_range(r, py::str(py::handle(v)).cast<std::string>(), r.name));
+  if (v < py::int_(r.lo) || v > py::int_(r.hi))
+    throw InputError(experiment::out_of_range(r, py::str(py::handle(v)).cast<std::string>(), r.name));
   return v;
 }
 
