@@ -2,20 +2,16 @@
 
 #include <unistd.h>
 
-#include <charconv>
 #include <chrono>
-#include <cmath>
 #include <cstdlib>
 #include <csignal>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
-#include <fstream>
-#include <iostream>
 #include <condition_variable>
 #include <map>
 #include <mutex>
 #include <optional>
-#include <sstream>
 #include <system_error>
 #include <thread>
 
@@ -25,6 +21,7 @@
 #include "io/integrity.hpp"
 #include "io/manifest.hpp"
 #include "model/network.hpp"
+#include "sim/preflight.hpp"
 #include "version.hpp"
 
 namespace revreplay::experiment {
@@ -46,143 +43,13 @@ std::string num(double v) {
 
 }  // namespace
 
-namespace {
-
-// Field k of a part's row, as a number or an integer; InputError naming file, line, column.
-struct RowReader {
-  const std::string& path;
-  int line;
-  const std::vector<std::string>& v;
-  const std::vector<std::string>& names;
-  std::string at(std::size_t k) const {
-    return path + ":" + std::to_string(line) + ":" + std::to_string(k + 1) + " (" + names[k] + ")";
-  }
-  double real(std::size_t k) const {
-    double x = 0;
-    const std::string& t = v[k];
-    const auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), x);
-    if (t.empty() || ec != std::errc() || p != t.data() + t.size() || !std::isfinite(x))
-      throw InputError(at(k) + ": value '" + io::shown(t) + "' is not a finite number");
-    return x;
-  }
-  int whole(std::size_t k) const {
-    const double x = real(k);
-    if (x != std::floor(x) || std::fabs(x) > 2e9) throw InputError(at(k) + ": value '" + io::shown(v[k]) + "' is not a whole number");
-    return int(x);
-  }
-};
-
-std::vector<std::string> split_csv(const std::string& line) {
-  std::vector<std::string> v;
-  std::string tok;
-  std::stringstream ss(line);
-  while (std::getline(ss, tok, ',')) v.push_back(tok);
-  if (!line.empty() && line.back() == ',') v.emplace_back();
-  return v;
-}
-
-}  // namespace
-
-// Relative slack for the time checks on a part's rows (the times are computed, not counted).
-constexpr double kTimeTolerance = 1e-9;
-
-std::string part_provenance_line(const std::string& digest) { return "# revreplay part config_sha256=" + digest; }
-
-// Parses a part file back into trial records (resume, assemble, merge), checking everything.
-bool read_part(const std::string& path, int experiment, int trials, const std::string& digest,
-               std::vector<sim::TrialRecord>& out, double timeout) {
-  std::error_code ec;
-  const fs::file_status st = fs::symlink_status(path, ec);
-  if (ec || !fs::exists(st)) return false;
-  // A pipe would block the read forever, a link could point anywhere: parts are plain files.
-  if (!fs::is_regular_file(st))
-    throw InputError("part '" + path + "' is not a regular file (a link, a pipe or a device): not written by revreplay");
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw InputError("part '" + path + "' cannot be opened");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  parse_part(ss.str(), path, experiment, trials, digest, out, timeout);
-  return true;
-}
-
-void parse_part(const std::string& text, const std::string& path, int experiment, int trials, const std::string& digest,
-                std::vector<sim::TrialRecord>& out, double timeout) {
-  if (text.find('\r') != std::string::npos)
-    throw InputError(path + ": has Windows (CRLF) line ends: the file was changed after revreplay wrote it (an editor, a "
-                     "file transfer or git's autocrlf); nothing was changed");
-  std::istringstream f(text);
-  std::string line;
-  int n = 1;
-  if (!std::getline(f, line) || line.rfind("# revreplay part config_sha256=", 0) != 0)
-    throw InputError(path + ":1: not a revreplay part file (no provenance line '# revreplay part config_sha256=...'; "
-                     "written by an older revreplay?)");
-  const std::string found = line.substr(line.find('=') + 1);
-  if (found != digest)
-    throw InputError(path + ": made by another configuration (config sha256 " + io::shown(found, 16) + " there, " +
-                     digest.substr(0, 16) + "... now); nothing was changed");
-  ++n;
-  if (!std::getline(f, line) || line != trials_header())
-    throw InputError(path + ":2: header '" + io::shown(line) + "' is not the trials header '" + trials_header() + "'");
-  const std::vector<std::string> names = split_csv(trials_header());
-  out.clear();
-  while (std::getline(f, line)) {
-    ++n;
-    if (line.empty()) continue;
-    const std::vector<std::string> v = split_csv(line);
-    if (v.size() != names.size())
-      throw InputError(path + ":" + std::to_string(n) + ": " + std::to_string(v.size()) + " fields, expected " +
-                       std::to_string(names.size()) + " (line '" + io::shown(line) + "')");
-    const RowReader r{path, n, v, names};
-    sim::TrialRecord t;
-    t.experiment = r.whole(0);
-    t.trial = r.whole(1);
-    t.time_to_goal = r.real(2);
-    const int to = r.whole(3);
-    if (to != 0 && to != 1) throw InputError(r.at(3) + ": value '" + io::shown(v[3]) + "' is not 0 or 1");
-    t.timed_out = to == 1;
-    t.wall_hits = r.whole(4);
-    t.random_walk_fraction = r.real(5);
-    t.mean_action_magnitude = r.real(6);
-    t.replays = r.whole(7);
-    t.robot_time = r.real(8);
-    t.pinned_s = r.real(9);
-    // The ranges every trial row has (a row that passes the syntax can still be impossible).
-    auto range = [&](std::size_t k, bool ok, const std::string& what) {
-      if (!ok) throw InputError(r.at(k) + ": value '" + io::shown(v[k]) + "' " + what);
-    };
-    range(2, t.time_to_goal >= 0 && t.time_to_goal <= timeout * (1 + kTimeTolerance),
-          "is not a time to goal in [0, trial.timeout = " + num(timeout) + "] s");
-    range(2, !t.timed_out || !std::isfinite(timeout) || std::fabs(t.time_to_goal - timeout) <= kTimeTolerance * timeout,
-          "is not the time-out of a timed-out trial (" + num(timeout) + " s)");
-    range(4, t.wall_hits >= 0, "is not a count (>= 0)");
-    range(5, t.random_walk_fraction >= 0 && t.random_walk_fraction <= 1, "is not a fraction in [0, 1]");
-    range(6, t.mean_action_magnitude >= 0, "is not a magnitude (>= 0)");
-    range(7, t.replays >= 0, "is not a count (>= 0)");
-    range(8, t.robot_time >= 0, "is not a time (>= 0)");
-    range(9, t.pinned_s >= 0, "is not a time (>= 0)");
-    if (t.experiment != experiment)
-      throw InputError(r.at(0) + ": experiment " + std::to_string(t.experiment) + " in the part of experiment " +
-                       std::to_string(experiment));
-    if (t.trial != int(out.size()) + 1)
-      throw InputError(r.at(1) + ": trial " + std::to_string(t.trial) + " where trial " + std::to_string(out.size() + 1) +
-                       " was expected (a duplicated or missing row)");
-    if (int(out.size()) >= trials)
-      throw InputError(r.at(1) + ": more than the " + std::to_string(trials) + " trials of the configuration");
-    out.push_back(t);
-  }
-  if (int(out.size()) != trials)
-    throw InputError(path + ": " + std::to_string(out.size()) + " trials, expected " + std::to_string(trials) +
-                     " (a truncated or foreign part)");
-}
-
 Provenance run_provenance(const RunSpec& spec) {
-  Recording rec;
-  rec.trajectory = spec.record_trajectory;
-  rec.weights = spec.record_weights;
-  rec.activity = spec.record_activity;
-  if (rec.activity) {
-    rec.activity_dt = spec.activity_dt;
-    rec.activity_format = spec.activity_format == ActivityFormat::hdf5 ? "hdf5" : "csv";
+  Items rec = {{"run.record_trajectory", spec.record_trajectory ? "true" : "false"},
+               {"run.record_weights", spec.record_weights ? "true" : "false"},
+               {"run.record_activity", spec.record_activity ? "true" : "false"}};
+  if (spec.record_activity) {
+    rec.emplace_back("run.activity_dt", num(spec.activity_dt));
+    rec.emplace_back("run.activity_format", spec.activity_format == ActivityFormat::hdf5 ? "hdf5" : "csv");
   }
   return make_provenance(spec.params, spec.seed, spec.trials, spec.condition, spec.condition, rec);
 }
@@ -245,7 +112,7 @@ void signal_hook(const sim::ExperimentSpec& e, int trial, const std::string& nam
 // Records one experiment's trajectories and weights into memory; written when it finishes.
 class Recorder final : public sim::ExperimentObserver {
  public:
-  Recorder(const RunSpec& s, std::atomic<long>& trials_done) : spec_(s), trials_done_(trials_done) {}
+  Recorder(const Recording& s, std::atomic<long>& trials_done) : spec_(s), trials_done_(trials_done) {}
   void trial_start(const sim::ExperimentSpec& e, int trial, const double* W) override {
     signal_hook(e, trial, "trial_start");
     if (spec_.record_weights && trial == 1) weights_.emplace_back(0, std::vector<double>(W, W + model::kSyn));
@@ -363,7 +230,7 @@ class Recorder final : public sim::ExperimentObserver {
   }
   void write_activity_h5();
 
-  const RunSpec& spec_;
+  const Recording& spec_;
   std::atomic<long>& trials_done_;
   std::string act_base_, act_line_;
   int experiment_ = 0;
@@ -401,15 +268,83 @@ void Recorder::write_activity_h5() {
 
 }  // namespace
 
-std::string trials_header() {
-  return "experiment,trial,time_to_goal_s,timed_out,wall_hits,random_walk_fraction,mean_action_magnitude,replays,robot_time_s,pinned_s";
+
+namespace {
+
+struct Pool {
+  std::vector<Failure> failures;  // experiment = the job's index
+  std::exception_ptr fatal;       // the first other exception
+  std::string fatal_message;
+};
+
+// The workers of every run: job(i) for i = 0 .. n-1 on min(threads, n) threads (each takes the
+// next i when it is free) until every job is done, `stop` is set, or a job fails. A NumericalError
+// fails only its job (recorded); any other exception (I/O, ...) is fatal: no job starts after it,
+// and the first is kept. A job returns false when it was interrupted (its thread stops). The
+// calling thread waits, calling tick() every `interval` (and once at the end).
+Pool run_pool(std::size_t n, int threads, const std::atomic<bool>& stop, const std::function<bool(std::size_t)>& job,
+              std::chrono::milliseconds interval, const std::function<void(int finished)>& tick) {
+  Pool out;
+  std::atomic<std::size_t> next{0};
+  std::atomic<int> finished{0};
+  std::atomic<bool> fatal_stop{false};
+  std::mutex mu;
+  std::condition_variable cv;
+  auto worker = [&] {
+    while (!stop.load() && !fatal_stop.load()) {
+      const std::size_t i = next.fetch_add(1);
+      if (i >= n) break;
+      try {
+        if (!job(i)) break;
+      } catch (const NumericalError& e) {
+        std::lock_guard<std::mutex> lock(mu);
+        out.failures.push_back({int(i), e.what()});
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (!out.fatal) out.fatal = std::current_exception(), out.fatal_message = e.what();
+        fatal_stop.store(true);
+      }
+      finished.fetch_add(1);
+      cv.notify_all();
+    }
+    cv.notify_all();
+  };
+  const int nthreads = std::max(1, std::min<int>(threads, int(n)));
+  std::vector<std::thread> pool;
+  try {
+    for (int i = 0; i < nthreads; ++i) pool.emplace_back(worker);
+  } catch (const std::system_error& e) {
+    // (A memory or process limit.) The workers already started are stopped and joined: a
+    // std::thread destroyed while joinable would abort the process with the lock held.
+    fatal_stop.store(true);
+    cv.notify_all();
+    for (auto& th : pool) th.join();
+    throw std::runtime_error("cannot start worker thread " + std::to_string(pool.size() + 1) + " of " +
+                             std::to_string(nthreads) + " (" + e.what() + "); fewer --threads, or a higher memory limit");
+  }
+  const auto busy = [&] { return finished.load() < int(n) && !stop.load() && !fatal_stop.load(); };
+  while (busy()) {
+    {
+      std::unique_lock<std::mutex> lock(mu);
+      cv.wait_for(lock, interval, [&] { return !busy(); });
+    }
+    tick(finished.load());
+  }
+  for (auto& th : pool) th.join();
+  return out;
 }
 
-std::string trial_line(const sim::TrialRecord& r) {
-  return std::to_string(r.experiment) + "," + std::to_string(r.trial) + "," + num(r.time_to_goal) + "," +
-         (r.timed_out ? "1" : "0") + "," + std::to_string(r.wall_hits) + "," + num(r.random_walk_fraction) + "," +
-         num(r.mean_action_magnitude) + "," + std::to_string(r.replays) + "," + num(r.robot_time) + "," + num(r.pinned_s);
+sim::ExperimentSpec experiment_spec(const Experiments& e, int k) {
+  sim::ExperimentSpec s;  // condition c, and the same stream for the weights and start poses
+  s.index = k;
+  s.seed = e.seed;
+  s.condition = e.condition;
+  s.shared_condition = e.condition;
+  s.trials = e.trials;
+  return s;
 }
+
+}  // namespace
 
 ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::atomic<bool>& stop, bool quiet,
                        const std::string& label) {
@@ -424,87 +359,43 @@ ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::a
     if (it.record_weights) fs::create_directories(it.dir + "/weights");
     if (it.record_activity && !cells.count(it.dir)) cells[it.dir] = write_activity_cells(it.dir + "/activity", *it.params);
   }
-  std::atomic<std::size_t> next{0};
   std::atomic<long> trials_done{0};
-  std::atomic<int> finished{0};
   std::mutex mu;
-  std::condition_variable cv;
-  std::atomic<bool> fatal_stop{false};
-  auto worker = [&] {
-    while (!stop.load() && !fatal_stop.load()) {
-      const std::size_t i = next.fetch_add(1);
-      if (i >= items.size()) break;
-      const Item& it = items[i];
-      RunSpec rs;  // what the recorder needs to know
-      rs.record_trajectory = it.record_trajectory;
-      rs.record_weights = it.record_weights;
-      rs.record_activity = it.record_activity;
-      rs.activity_dt = it.activity_dt;
-      rs.activity_format = it.activity_format;
-      rs.activity_attrs = it.activity_attrs;
-      Recorder rec(rs, trials_done);
-      rec.set_activity(it.dir + "/activity", it.spec.index, it.record_activity ? &cells.at(it.dir) : nullptr);
-      try {
-        sim::ExperimentResult r = sim::run_experiment(*it.params, it.spec, &rec, &stop);
-        if (r.interrupted) break;
-        std::string text = part_provenance_line(it.digest) + "\n" + trials_header() + "\n";
-        for (const auto& t : r.trials) text += trial_line(t) + "\n";
-        rec.write(it.dir, it.spec.index);
-        write_atomic(part_path(it.dir, it.spec.index), text);
-        std::lock_guard<std::mutex> lock(mu);
-        out.trials[i] = std::move(r.trials);
-        out.done[i] = true;
-        out.simulated_seconds += r.simulated_seconds;
-      } catch (const NumericalError& e) {
-        std::lock_guard<std::mutex> lock(mu);
-        out.failures.push_back({int(i), e.what()});
-      } catch (const std::exception& e) {
-        // I/O (a full disk, a vanished directory): fatal for the whole run.
-        std::lock_guard<std::mutex> lock(mu);
-        if (out.fatal.empty()) out.fatal = e.what();
-        fatal_stop.store(true);
-      }
-      finished.fetch_add(1);
-      cv.notify_all();
-    }
-    cv.notify_all();
+  const auto job = [&](std::size_t i) {
+    const Item& it = items[i];
+    Recorder rec(it, trials_done);
+    rec.set_activity(it.dir + "/activity", it.spec.index, it.record_activity ? &cells.at(it.dir) : nullptr);
+    sim::ExperimentResult r = sim::run_experiment(*it.params, it.spec, &rec, &stop);
+    if (r.interrupted) return false;
+    std::string text = part_provenance_line(it.digest) + "\n" + trials_header() + "\n";
+    for (const auto& t : r.trials) text += trial_line(t) + "\n";
+    rec.write(it.dir, it.spec.index);
+    write_atomic(part_path(it.dir, it.spec.index), text);
+    std::lock_guard<std::mutex> lock(mu);
+    out.trials[i] = std::move(r.trials);
+    out.done[i] = true;
+    out.simulated_seconds += r.simulated_seconds;
+    return true;
   };
-  const int nthreads = std::max(1, std::min<int>(threads, int(items.size())));
-  std::vector<std::thread> pool;
-  try {
-    for (int i = 0; i < nthreads; ++i) pool.emplace_back(worker);
-  } catch (const std::system_error& e) {
-    // (A memory or process limit.) The workers already started are stopped and joined: a
-    // std::thread destroyed while joinable would abort the process with the lock held.
-    fatal_stop.store(true);
-    cv.notify_all();
-    for (auto& th : pool) th.join();
-    throw std::runtime_error("cannot start worker thread " + std::to_string(pool.size() + 1) + " of " +
-                             std::to_string(nthreads) + " (" + e.what() + "); fewer --threads, or a higher memory limit");
-  }
-
   long total_trials = 0;
   for (const Item& it : items) total_trials += it.spec.trials;
   const bool tty = isatty(STDERR_FILENO);
   auto last = std::chrono::steady_clock::now();
-  while (finished.load() < int(items.size()) && !stop.load() && !fatal_stop.load()) {
-    {
-      std::unique_lock<std::mutex> lock(mu);
-      cv.wait_for(lock, std::chrono::milliseconds(250),
-                  [&] { return finished.load() >= int(items.size()) || stop.load() || fatal_stop.load(); });
-    }
+  const auto progress = [&](int finished) {
     const auto now = std::chrono::steady_clock::now();
-    if (quiet || now - last < std::chrono::seconds(tty ? 1 : 10)) continue;
+    if (quiet || now - last < std::chrono::seconds(tty ? 1 : 10)) return;
     last = now;
     const double el = std::chrono::duration<double>(now - t0).count();
     const long td = trials_done.load();
     const double eta = td > 0 ? el * double(total_trials - td) / double(td) : 0;
     std::fprintf(stderr, "%s%s%d/%zu experiments, %ld/%ld trials, %.0f s elapsed, ETA %.0f s%s", tty ? "\r" : "",
-                 label.c_str(), finished.load(), items.size(), td, total_trials, el, eta, tty ? "   " : "\n");
-  }
-  for (auto& th : pool) th.join();
+                 label.c_str(), finished, items.size(), td, total_trials, el, eta, tty ? "   " : "\n");
+  };
+  // I/O (a full disk, a vanished directory) is fatal for the whole run.
+  Pool pool = run_pool(items.size(), threads, stop, job, std::chrono::milliseconds(250), progress);
   if (!quiet && tty) std::fprintf(stderr, "\n");
-  if (!out.fatal.empty()) throw std::runtime_error(out.fatal);
+  if (pool.fatal) throw std::runtime_error(pool.fatal_message);
+  out.failures = std::move(pool.failures);
   return out;
 }
 
@@ -526,19 +417,10 @@ RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop) {
       continue;
     }
     Item it;
+    static_cast<Recording&>(it) = spec;
     it.params = &spec.params;
     it.dir = spec.out;
-    it.spec.index = k;
-    it.spec.seed = spec.seed;
-    it.spec.condition = spec.condition;
-    it.spec.shared_condition = spec.condition;
-    it.spec.trials = spec.trials;
-    it.record_trajectory = spec.record_trajectory;
-    it.record_weights = spec.record_weights;
-    it.record_activity = spec.record_activity;
-    it.activity_dt = spec.activity_dt;
-    it.activity_format = spec.activity_format;
-    it.activity_attrs = spec.activity_attrs;
+    it.spec = experiment_spec(spec, k);
     it.digest = digest;
     items.push_back(it);
   }
@@ -558,6 +440,37 @@ RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop) {
   for (const Failure& f : io.failures) out.failures.push_back({items[std::size_t(f.experiment)].spec.index, f.message});
   out.interrupted = stop.load();  // a stop request at any moment is reported (exit 128 + signal)
   out.simulated_seconds = io.simulated_seconds;
+  out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+RunOutcome run_in_memory(const Experiments& e, const std::function<sim::ExperimentObserver*(int)>& observer,
+                         const std::function<bool()>& poll) {
+  sim::preflight(e.params);  // the body, the start pose and the goal's reach, before any work
+  const auto t0 = std::chrono::steady_clock::now();
+  RunOutcome out;
+  const std::size_t n = std::size_t(std::max(0, e.experiments));
+  out.trials.assign(n, {});
+  out.done.assign(n, false);
+  std::atomic<bool> stop{false};
+  std::mutex mu;
+  const auto job = [&](std::size_t k) {
+    sim::ExperimentResult r = sim::run_experiment(e.params, experiment_spec(e, int(k)), observer ? observer(int(k)) : nullptr, &stop);
+    if (r.interrupted) return false;
+    std::lock_guard<std::mutex> lock(mu);
+    out.trials[k] = std::move(r.trials);
+    out.done[k] = true;
+    ++out.completed;
+    out.simulated_seconds += r.simulated_seconds;
+    return true;
+  };
+  const auto tick = [&](int) {
+    if (poll && !poll()) stop.store(true);
+  };
+  Pool pool = run_pool(n, e.threads, stop, job, std::chrono::milliseconds(50), tick);
+  out.interrupted = stop.load();
+  if (pool.fatal && !out.interrupted) std::rethrow_exception(pool.fatal);
+  out.failures = std::move(pool.failures);
   out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

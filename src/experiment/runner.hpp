@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "experiment/provenance.hpp"
+#include "experiment/trials.hpp"
 #include "io/manifest.hpp"
 #include "model/params.hpp"
 #include "sim/closed_loop.hpp"
@@ -27,14 +28,18 @@ namespace revreplay::experiment {
 
 enum class ActivityFormat { csv, hdf5 };
 
-struct RunSpec {
+// What every run is: experiments 0 .. experiments-1 of one condition on `threads` workers.
+struct Experiments {
   model::Params params;
   int experiments = 40;
   int trials = 20;
   std::uint64_t seed = 1;
-  std::uint64_t condition = 0;
+  std::uint64_t condition = 0;     // decision noise; also the weights' and start poses' stream
   int threads = 1;
-  std::string out;                 // directory
+};
+
+// What a run records beside its trials.
+struct Recording {
   bool record_trajectory = false;  // DIR/trajectories/exp_<k>.csv
   bool record_weights = false;     // DIR/weights/exp_<k>_trial_<n>.csv (n = 0: initial)
   // DIR/activity/exp_<k>.csv (+ _events.csv) or exp_<k>.h5, and DIR/activity/cells.csv: pose,
@@ -43,6 +48,11 @@ struct RunSpec {
   double activity_dt = 0.01;
   ActivityFormat activity_format = ActivityFormat::csv;
   std::string activity_attrs;      // JSON stored in every HDF5 activity file (attribute "run")
+};
+
+// A run into a directory (`revreplay run`).
+struct RunSpec : Experiments, Recording {
+  std::string out;                 // directory
   bool resume = false;
   bool quiet = false;              // no progress line
   std::string label;               // progress prefix
@@ -65,14 +75,10 @@ struct RunOutcome {
 };
 
 // One experiment to run: its parameters, its directory (parts/ and recordings), its spec.
-struct Item {
+struct Item : Recording {
   const model::Params* params = nullptr;
   std::string dir;
   sim::ExperimentSpec spec;
-  bool record_trajectory = false, record_weights = false, record_activity = false;
-  double activity_dt = 0.01;
-  ActivityFormat activity_format = ActivityFormat::csv;
-  std::string activity_attrs;
   std::string digest;  // config SHA-256 written at the top of the part
 };
 
@@ -91,29 +97,22 @@ std::string part_path(const std::string& dir, int experiment);
 // DIR/cells.csv: cell,x,y - the place-field centre of every cell (m), for activity files;
 // returns the centres as x, y pairs.
 std::vector<double> write_activity_cells(const std::string& dir, const model::Params& p);
-// Reads a finished part: false if absent; InputError (naming file, line, column) if it is not a
-// complete, well-formed part of experiment `experiment` made by the configuration `digest`, or if
-// a row is out of range (negative counts or times, a fraction outside [0, 1], a time to goal
-// beyond the configuration's `timeout`, a timed-out trial whose time is not the time-out), or if
-// it is not a regular file (a pipe would block).
-bool read_part(const std::string& path, int experiment, int trials, const std::string& digest,
-               std::vector<sim::TrialRecord>& out, double timeout = std::numeric_limits<double>::infinity());
-// The same checks on a part's text (`path` for messages).
-void parse_part(const std::string& text, const std::string& path, int experiment, int trials, const std::string& digest,
-                std::vector<sim::TrialRecord>& out, double timeout = std::numeric_limits<double>::infinity());
-std::string part_provenance_line(const std::string& digest);
 // The provenance of a run's experiments.
 Provenance run_provenance(const RunSpec& spec);
 // Removes what an interrupted run can leave: *.tmp files, and the recordings of experiments
 // that have no part (they are rewritten when the experiment runs).
 void remove_stale(const std::string& dir, const std::vector<bool>& done);
 
-// The header of trials.csv.
-std::string trials_header();
-std::string trial_line(const sim::TrialRecord& r);
-
 // Runs the experiments, writing parts as they finish. `stop` is the interrupt flag.
 RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop);
+
+// The same experiments in memory, on the same workers as run_experiments, with no files and no
+// progress line (the Python module's run). `observer(k)`, if given, is experiment k's observer.
+// `poll`, if given, is called on the calling thread about every 50 ms while they run; returning
+// false stops them (the outcome is then interrupted). A NumericalError fails only its experiment;
+// any other exception is rethrown after every worker has stopped.
+RunOutcome run_in_memory(const Experiments& e, const std::function<sim::ExperimentObserver*(int)>& observer = {},
+                         const std::function<bool()>& poll = {});
 
 // DIR/trials.csv from the finished experiments (in order) and DIR/failures.csv, into `files`.
 void write_trials(io::PendingFiles& files, const std::string& dir, const RunOutcome& o);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <locale>
 #include <sstream>
 
 #include "common/errors.hpp"
@@ -318,6 +319,7 @@ void ContinuousEngine::check_finite(const char* where) {
   for (std::size_t i = 0; i < y_.size(); ++i) {
     if (!std::isfinite(y_[i])) {
       std::ostringstream os;
+      os.imbue(std::locale::classic());  // the "C" locale's numbers, whatever the process's global locale
       os << "non-finite state at t = " << t_ << " s (" << where << "): " << component_name(int(i)) << " = " << y_[i]
          << " [" << integ_->name() << "]";
       throw NumericalError(os.str());

@@ -84,6 +84,7 @@ void Episode::begin(int trial, double t, const body::Pose& start) {
   rec_ = TrialRecord{};
   rec_.experiment = spec_.index;
   rec_.trial = trial;
+  rec_.goal_x = task_.goal(trial).x, rec_.goal_y = task_.goal(trial).y;  // where the task put it
   ds_ = Stats{};
   pins_.reset();
   streak_ = 0;
