@@ -138,6 +138,7 @@ Sections read_sections(const std::vector<io::IniEntry>& entries, const std::stri
       const auto dot = rest.find('.');
       if (dot == std::string::npos) throw InputError(at + ": malformed key '" + io::shown(e.key) + "'");
       const std::string name = rest.substr(0, dot);
+      if (name.empty()) throw InputError(at + ": a [condition.NAME] section needs a name (got '" + io::shown(e.key) + "')");
       if (!sec.conditions.count(name)) sec.condition_order.push_back(name);
       sec.conditions[name].push_back({rest.substr(dot + 1), e.value, e.line});
     } else {
