@@ -50,7 +50,7 @@ void Protocol::begin_reward(double t) {
   drive_.reward = 1.0;
   drive_.lambda = lambda_goal_;
   drive_.input = Input::none;
-  drive_.rule = p_.goal_rule == model::GoalRule::target_throughout ? supervised_rule() : model::Rule::explore;
+  drive_.rule = goal_rule(false);
   log(t, "reward_on");
 }
 
@@ -98,6 +98,21 @@ SignalActions Protocol::on_signal(int reward) const {
 // ------------------------------------------------------------------------------------------
 // Exact clock
 
+model::Rule Protocol::goal_rule(bool injection_begun) const {
+  const bool supervised = p_.goal_rule == model::GoalRule::target_throughout || injection_begun;
+  return supervised ? supervised_rule() : model::Rule::explore;
+}
+
+void Protocol::injection_started(double t) {
+  log(t, "replay_injection_start");
+  ++injections_;
+}
+
+void Protocol::period_ended() {
+  set_explore();
+  ++periods_;
+}
+
 void Protocol::schedule_segment() {
   if (seg_ >= plan_.size()) {
     t_inj_on_ = t_inj_off_ = kInf;
@@ -129,9 +144,8 @@ void Protocol::begin_segment(double t) {
   injecting_ = true;
   drive_.input = Input::segment;
   if (seg_ > 0) return;
-  if (p_.goal_rule == model::GoalRule::rl_then_supervised) drive_.rule = supervised_rule();
-  log(t, "replay_injection_start");
-  ++injections_;
+  drive_.rule = goal_rule(true);
+  injection_started(t);
 }
 
 // At the end of segment seg_: the next one at once if it starts here (back to back, to
@@ -142,7 +156,7 @@ void Protocol::end_segment(double t) {
   if (reached(t, t_inj_on_) && t < t_end_ - 1e-12) return;  // (input stays Input::segment)
   injecting_ = false;
   drive_.input = Input::none;
-  if (seg_ == plan_.size()) log(t, "replay_injection_end");
+  if (seg_ == plan_.size()) injection_ended(t);
 }
 
 Protocol::Switch Protocol::switch_at(double t) {
@@ -160,8 +174,7 @@ Protocol::Switch Protocol::switch_at(double t) {
     if (injecting_ || !reached(t, t_end_)) return Switch::segment;
   }
   // reached(t, t_end_)
-  set_explore();
-  ++periods_;
+  period_ended();
   return Switch::period_end;
 }
 
@@ -173,11 +186,8 @@ Protocol::Count Protocol::count(double t) {
   t_r_ += p_.dt;
   const int n = plan_.size();
   const bool window = n > 0 && t_r_ > plan_[0].start && t_r_ < plan_[n - 1].start + plan_[n - 1].length;
-  if (window && !injecting_) {
-    log(t, "replay_injection_start");
-    ++injections_;
-  }
-  if (!window && injecting_) log(t, "replay_injection_end");
+  if (window && !injecting_) injection_started(t);
+  if (!window && injecting_) injection_ended(t);
   injecting_ = window;
   c.window = window;
   if (window) {
@@ -186,14 +196,12 @@ Protocol::Count Protocol::count(double t) {
     const model::replay::Segment& s = plan_[seg_];
     if (!(seg_ + 1 < n && mid >= s.start + s.length)) c.segment = seg_;  // else between two segments
   }
-  const bool supervised = p_.goal_rule == model::GoalRule::target_throughout || (replay_on_ && n > 0 && t_r_ > plan_[0].start);
-  c.rule = supervised ? supervised_rule() : model::Rule::explore;
+  c.rule = goal_rule(replay_on_ && n > 0 && t_r_ > plan_[0].start);
   drive_.rule = c.rule;
   drive_.input = c.segment >= 0 ? Input::segment : Input::none;
   if (t_r_ > p_.reward_duration) {
     c.ends = true;
-    set_explore();
-    ++periods_;
+    period_ended();
   }
   return c;
 }

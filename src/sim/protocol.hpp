@@ -148,6 +148,13 @@ class Protocol {
   void schedule_segment();
   void begin_segment(double t);
   void end_segment(double t);
+  // The goal phase's steps, the same on both clocks: the rule (the supervised one throughout, or
+  // once the injection has begun), the injection's start (logged, counted) and end (logged), the
+  // period's end (counted).
+  model::Rule goal_rule(bool injection_begun) const;
+  void injection_started(double t);
+  void injection_ended(double t) { log(t, "replay_injection_end"); }
+  void period_ended();
 
   const model::Params& p_;
   const model::replay::Mechanism& mech_;
