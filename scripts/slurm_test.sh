@@ -154,7 +154,8 @@ echo "== the same sweep locally, in one process"
 n=0
 while IFS= read -r f; do
   rel=${f#"$D/local/"}
-  case "$rel" in manifest.json|provenance.json|*/provenance.json) continue ;; esac
+  # the ownership marker names the command that wrote the directory (sweep here, merge there)
+  case "$rel" in manifest.json|provenance.json|*/provenance.json|.revreplay-output.json) continue ;; esac
   cmp "$f" "$D/out/merged/$rel" || { echo "FAIL: $rel differs between SLURM and local runs"; exit 1; }
   n=$((n + 1))
 done < <(find "$D/local" -type f | sort)

@@ -271,8 +271,8 @@ TEST(Commit, AnimateStopsItsChildAndPromisesOnlyWhatIsThere) {
   const std::string fake = tmp.str("fake.sh");
   write_file(fake, "#!/bin/bash\n# args: script --run R ... --out FILE\nout=\"${@: -1}\"\n"
                    "trap 'echo $1 > " + tmp.str("got") + "; exit 143' TERM\ntrap 'echo INT > " + tmp.str("got") +
-                       "; exit 130' INT\n"
-                       "case \"$MODE\" in sleep) for i in $(seq 1 200); do sleep 0.05; done;; silent) exit 0;; *) echo x > \"$out\";; esac\n");
+                       "; exit 130' INT\ntouch " + tmp.str("started") + "\n"
+                       "case \"$MODE\" in sleep) for i in $(seq 1 400); do sleep 0.05; done;; silent) exit 0;; *) echo x > \"$out\";; esac\n");
   fs::permissions(fake, fs::perms::owner_all);
   setenv("REVREPLAY_PYTHON", fake.c_str(), 1);
   const std::string args = "animate --run " + run + " --trial 1 --out " + tmp.str("a.gif");
@@ -287,8 +287,11 @@ TEST(Commit, AnimateStopsItsChildAndPromisesOnlyWhatIsThere) {
   setenv("MODE", "sleep", 1);
   for (int sig : {SIGTERM, SIGINT}) {
     fs::remove(tmp.str("got"));
+    fs::remove(tmp.str("started"));
     const pid_t pid = test::spawn(test::split(args));
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    // Once the stand-in has set its traps (a loaded or sanitised build starts slowly).
+    for (int k = 0; k < 2000 && !fs::exists(tmp.str("started")); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    ASSERT_TRUE(fs::exists(tmp.str("started")));
     const auto t0 = std::chrono::steady_clock::now();
     kill(pid, sig);  // the parent alone
     EXPECT_EQ(test::wait_exit(pid), 128 + sig);
