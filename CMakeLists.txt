@@ -48,6 +48,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(HDF5 1.10 REQUIRED COMPONENTS C)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
+include(cmake/ros.cmake)  # REVREPLAY_ROS=AUTO|ON|OFF -> REVREPLAY_HAVE_ROS (src/ros/)
 
 add_subdirectory(src)
 # The Python module; not under the sanitizers or the fuzzer (python3 itself is not instrumented).

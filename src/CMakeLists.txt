@@ -65,6 +65,19 @@ configure_file(${CMAKE_CURRENT_SOURCE_DIR}/io/presets_embedded.hpp.in
 install(TARGETS revreplay RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS revreplay_core EXPORT revreplayTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/revreplay
-        FILES_MATCHING PATTERN "*.hpp" PATTERN "cli" EXCLUDE)
+        FILES_MATCHING PATTERN "*.hpp" PATTERN "cli" EXCLUDE PATTERN "ros" EXCLUDE)
 install(DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/generated/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/revreplay
         FILES_MATCHING PATTERN "*.hpp")
+
+# The ros room (src/ros/, docs/ros.md): ros-robot, ros-run and trace --bag, when cmake/ros.cmake
+# found ROS. It stands above cli (its commands reuse cli's options and outputs), and cli's
+# trace --bag calls its bag reader, so the two static libraries name each other.
+if(REVREPLAY_HAVE_ROS)
+  file(GLOB REVREPLAY_ROS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ros/*.cpp)
+  add_library(revreplay_ros STATIC ${REVREPLAY_ROS_SOURCES})
+  # ROS 1's generated message headers use std::allocator<void>::rebind, which C++20 removed.
+  set_target_properties(revreplay_ros PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_STANDARD 17)
+  target_link_libraries(revreplay_ros PUBLIC revreplay_cli revreplay_ros_deps)
+  target_link_libraries(revreplay_cli PUBLIC revreplay_ros)
+  target_compile_definitions(revreplay_cli PUBLIC REVREPLAY_HAVE_ROS)
+endif()

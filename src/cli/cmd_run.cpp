@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "cli/common.hpp"
+#include "cli/run.hpp"
 #include "common/errors.hpp"
 #include "common/interrupt.hpp"
 #include "experiment/runner.hpp"
@@ -24,6 +25,8 @@ constexpr const char* kUsage =
     "DIR/trials.csv (one row per trial) and DIR/manifest.json. Results do not depend on --threads.\n"
     "A non-empty DIR is refused unless --resume (its finished experiments are checked to be of this\n"
     "configuration and kept) or --force (it is replaced).";
+
+}  // namespace
 
 po::options_description run_options() {
   po::options_description desc("run options");
@@ -103,16 +106,6 @@ std::string activity_attributes(int argc, char** argv, const io::ResolvedConfig&
   return a.dump();
 }
 
-struct RunManifest {
-  int argc;
-  char** argv;
-  const io::ResolvedConfig& rc;
-  const experiment::RunSpec& spec;
-  const ThreadCount& threads;
-  const io::Json& inputs;
-  const std::string& started;
-};
-
 std::string run_manifest(const RunManifest& r, const experiment::RunOutcome& o) {
   const experiment::RunSpec& spec = r.spec;
   io::Json overrides;
@@ -133,7 +126,8 @@ std::string run_manifest(const RunManifest& r, const experiment::RunOutcome& o) 
       .num("simulated_seconds", o.simulated_seconds)
       .num("real_time_factor_per_thread",
            o.wall_seconds > 0 ? o.simulated_seconds / o.wall_seconds / std::min(spec.threads, std::max(1, spec.experiments)) : 0);
-  io::Json m = manifest_head("run", r.argc, r.argv, r.started);
+  if (!r.extra_key.empty()) run.raw(r.extra_key, r.extra_json);
+  io::Json m = manifest_head(r.command, r.argc, r.argv, r.started);
   m.str("preset", r.rc.preset)
       .raw("overrides", overrides.dump())
       .integer("seed", static_cast<long long>(spec.seed))
@@ -146,15 +140,13 @@ std::string run_manifest(const RunManifest& r, const experiment::RunOutcome& o) 
   return io::seal(m.dump());
 }
 
-void print_outcome(const experiment::RunSpec& spec, const experiment::RunOutcome& o) {
-  std::cerr << "run: " << o.completed << "/" << spec.experiments << " experiments (" << o.resumed << " resumed), "
+void print_outcome(const experiment::RunSpec& spec, const experiment::RunOutcome& o, const char* command) {
+  std::cerr << command << ": " << o.completed << "/" << spec.experiments << " experiments (" << o.resumed << " resumed), "
             << o.simulated_seconds << " s simulated in " << o.wall_seconds << " s";
   if (!o.failures.empty()) std::cerr << ", " << o.failures.size() << " failed (failures.csv)";
   if (o.interrupted) std::cerr << ", interrupted";
   std::cerr << ", wrote " << spec.out << "\n";
 }
-
-}  // namespace
 
 int cmd_run(int argc, char** argv) {
   po::options_description desc = run_options();
@@ -174,7 +166,7 @@ int cmd_run(int argc, char** argv) {
   const std::atomic<bool>& stop = interrupt_flag();
   const std::string started = io::now_utc();
   experiment::RunOutcome o = experiment::run_experiments(spec, stop);
-  const RunManifest what{argc, argv, rc, spec, threads, inputs, started};
+  const RunManifest what{argc, argv, rc, spec, threads, inputs, started, "run", "", ""};
   if (!o.interrupted) {
     // trials.csv and the manifest come together, or (a signal first) not at all.
     io::PendingFiles files;
@@ -182,7 +174,7 @@ int cmd_run(int argc, char** argv) {
     files.write(spec.out + "/manifest.json", run_manifest(what, o));
     if (interrupt::commit()) {
       files.commit();
-      print_outcome(spec, o);
+      print_outcome(spec, o, "run");
       dir->commit();
       return o.failures.empty() ? 0 : 3;
     }
@@ -192,7 +184,7 @@ int cmd_run(int argc, char** argv) {
   experiment::write_trials(files, spec.out, o);
   files.write(spec.out + "/manifest.json", run_manifest(what, o));
   files.commit();
-  print_outcome(spec, o);
+  print_outcome(spec, o, "run");
   return interrupt::exit_code();
 }
 

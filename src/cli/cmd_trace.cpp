@@ -2,6 +2,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <iterator>
 #include <memory>
@@ -171,6 +172,9 @@ po::options_description trace_options() {
   po::options_description desc("trace options");
   desc.add_options()
       ("trajectory", po::value<std::string>(), "trajectory CSV (t,x,y,theta,reward)")
+      ("bag", po::value<std::string>(), "instead of --trajectory: a rosbag of a robot run (docs/ros.md; a build with ROS)")
+      ("pose-topic", po::value<std::string>(), "--bag: the pose topic, Pose2D or nav_msgs/Odometry (default /<$MIRO_ROBOT_NAME or miro>/sensors/body_pose)")
+      ("reward-topic", po::value<std::string>(), "--bag: the reward topic, std_msgs/UInt8 (default: the goal test on the pose)")
       ("out", po::value<std::string>(), "output directory")
       ("weights", po::value<std::string>(), "initial weights CSV, 72 rows x 100 columns (default: drawn from --seed)")
       ("seed", po::value<std::string>()->default_value("1"), "seed of the initial weights and of any decision sampling")
@@ -295,6 +299,24 @@ std::string trace_manifest(const TraceManifest& r, const sim::TraceResult& res, 
   return io::seal(m.dump());
 }
 
+std::string bag_pose_topic(const po::variables_map& vm) {
+  if (vm.count("pose-topic")) return vm["pose-topic"].as<std::string>();
+  const char* env = std::getenv("MIRO_ROBOT_NAME");
+  std::string topic(1, '/');  // (appended, not "/" + ...: GCC 12 warns falsely on that, -Wrestrict)
+  topic.append(env && *env ? env : "miro").append("/sensors/body_pose");
+  return topic;
+}
+
+// --bag's trajectory (src/ros/bag.cpp), or the reason this build cannot read one.
+BagTrajectory bag_trajectory(const po::variables_map& vm, const std::string& path, const model::Params& p) {
+#ifdef REVREPLAY_HAVE_ROS
+  return read_bag_trajectory(path, bag_pose_topic(vm), vm.count("reward-topic") ? vm["reward-topic"].as<std::string>() : "", p);
+#else
+  (void)vm, (void)path, (void)p;
+  throw InputError("--bag needs a revreplay built with ROS (cmake -DREVREPLAY_ROS=ON; scripts/setup.sh installs ROS)");
+#endif
+}
+
 }  // namespace
 
 int cmd_trace(int argc, char** argv) {
@@ -303,15 +325,19 @@ int cmd_trace(int argc, char** argv) {
   if (!parse(argc, argv, desc, vm, kUsage)) return 0;
 
   // ---- everything is validated before anything is written
-  if (!vm.count("trajectory")) throw InputError("--trajectory is required (see --help)");
+  if (vm.count("trajectory") == vm.count("bag")) throw InputError("give one of --trajectory and --bag (see --help)");
+  if (!vm.count("bag") && (vm.count("pose-topic") || vm.count("reward-topic")))
+    throw InputError(std::string(vm.count("pose-topic") ? "--pose-topic" : "--reward-topic") + " applies to --bag, which is not given");
   if (!vm.count("out")) throw InputError("--out is required (see --help)");
   const std::string format = vm["format"].as<std::string>();
   if (format != "csv" && format != "hdf5")
     throw InputError("--format '" + io::shown(format) + "' is not one of csv|hdf5");
   const bool hdf5 = format == "hdf5";
   const io::ResolvedConfig rc = resolve_model(vm);
-  const std::string traj_path = vm["trajectory"].as<std::string>();
-  const std::vector<sim::TrajectoryRow> rows = io::read_trajectory(traj_path);
+  const std::string traj_path = vm.count("bag") ? vm["bag"].as<std::string>() : vm["trajectory"].as<std::string>();
+  BagTrajectory bag;
+  if (vm.count("bag")) bag = bag_trajectory(vm, traj_path, rc.params);
+  const std::vector<sim::TrajectoryRow> rows = vm.count("bag") ? bag.rows : io::read_trajectory(traj_path);
   const model::Network net(rc.params);
   const std::uint64_t seed = seed_option(vm);
   const std::string weights_source = vm.count("weights") ? vm["weights"].as<std::string>() : "seed";
@@ -324,7 +350,12 @@ int cmd_trace(int argc, char** argv) {
   const std::vector<std::string> tokens = snapshot_times(vm, rows, spec);
   check_output_size(vm, rc.params, rows, spec.sample_dt, hdf5);
   io::Json inputs;
-  inputs.str("trajectory", traj_path).str("trajectory_sha256", io::file_sha256(traj_path, "--trajectory")).integer("rows", long(rows.size()));
+  if (vm.count("bag"))
+    inputs.str("bag", traj_path).str("bag_sha256", io::file_sha256(traj_path, "--bag")).str("pose_topic", bag_pose_topic(vm))
+        .str("pose_type", bag.pose_type).str("reward_topic", vm.count("reward-topic") ? vm["reward-topic"].as<std::string>() : "")
+        .integer("pose_messages", bag.messages).integer("dropped_messages", bag.dropped).integer("rows", long(rows.size()));
+  else
+    inputs.str("trajectory", traj_path).str("trajectory_sha256", io::file_sha256(traj_path, "--trajectory")).integer("rows", long(rows.size()));
   inputs.str("weights", weights_source);
   if (weights_source != "seed") inputs.str("weights_sha256", io::file_sha256(weights_source, "--weights"));
   add_model_input_digests(vm, inputs);
@@ -338,6 +369,7 @@ int cmd_trace(int argc, char** argv) {
   spec.stop = &interrupt_flag();
   const auto started = std::chrono::steady_clock::now();
   Sinks sinks(hdf5, out, tokens);
+  if (vm.count("bag")) io::write_text(out + "/trajectory.csv", bag.csv);  // the rows the bag gave
   const sim::TraceResult res = sim::run_trace(net, rows, W0.data(), spec, *sinks.sink);
   if (res.interrupted) throw_if_interrupted();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -346,7 +378,9 @@ int cmd_trace(int argc, char** argv) {
   sinks.finish(out, res);
 
   const double simulated = rows.back().t - rows.front().t;
-  const std::string manifest = trace_manifest({argc, argv, rc, seed, inputs, tokens, spec}, res, simulated, wall, sinks.files());
+  std::vector<std::string> files = sinks.files();
+  if (vm.count("bag")) files.push_back("trajectory.csv");
+  const std::string manifest = trace_manifest({argc, argv, rc, seed, inputs, tokens, spec}, res, simulated, wall, files);
   if (hdf5) {
     sinks.h5->attr("manifest", manifest);
     sinks.h5->attr("version", kVersion);

@@ -16,6 +16,8 @@
 #include "io/integrity.hpp"
 #include "io/manifest.hpp"
 #include "io/output_dir.hpp"
+#include "model/params.hpp"
+#include "sim/trace.hpp"
 
 namespace revreplay::cli {
 
@@ -86,6 +88,19 @@ struct RerunManifest {
 };
 RerunManifest parse_rerun_manifest(const std::string& text, const std::string& where);
 
+// trace --bag: the pose topic of a rosbag (geometry_msgs/Pose2D at the bag's times, or
+// nav_msgs/Odometry at its stamps) as trajectory rows, t from the first message, the reward from
+// `reward_topic` (std_msgs/UInt8, nonzero = the goal) or, if "", the task's goal test on the pose.
+// Defined in src/ros/bag.cpp, in a build with ROS (REVREPLAY_HAVE_ROS).
+struct BagTrajectory {
+  std::vector<sim::TrajectoryRow> rows;
+  std::string csv;        // the same rows as trace --trajectory's CSV
+  std::string pose_type;  // the pose topic's message type
+  long messages = 0, dropped = 0;  // pose messages read; dropped: not after the previous row's time
+};
+BagTrajectory read_bag_trajectory(const std::string& path, const std::string& pose_topic, const std::string& reward_topic,
+                                  const model::Params& p);
+
 int cmd_trace(int argc, char** argv);
 int cmd_run(int argc, char** argv);
 int cmd_sweep(int argc, char** argv);
@@ -97,3 +112,10 @@ int cmd_params(int argc, char** argv);
 int cmd_animate(int argc, char** argv);
 
 }  // namespace revreplay::cli
+
+// The ros room's commands (src/ros/, built with ROS: REVREPLAY_HAVE_ROS), listed by cli/main.cpp.
+namespace revreplay::roslink {
+int cmd_ros_robot(int argc, char** argv);
+int cmd_ros_run(int argc, char** argv);
+
+}  // namespace revreplay::roslink

@@ -26,6 +26,10 @@ const Command kCommands[] = {
     {"rerun", "repeat a run from its manifest.json", revreplay::cli::cmd_rerun},
     {"params", "list the parameters, or print a preset as .ini", revreplay::cli::cmd_params},
     {"animate", "animate a trial of run --record-activity (MP4/GIF, frame, replay raster)", revreplay::cli::cmd_animate},
+#ifdef REVREPLAY_HAVE_ROS  // src/ros/ (docs/ros.md)
+    {"ros-robot", "serve the arena and robot as a ROS robot (lockstep, rate, real time)", revreplay::roslink::cmd_ros_robot},
+    {"ros-run", "the closed-loop task on a ROS robot (same outputs as run)", revreplay::roslink::cmd_ros_run},
+#endif
 };
 
 int usage(std::ostream& os) {

@@ -252,6 +252,7 @@ class Recorder final : public sim::ExperimentObserver {
   }
   void trial_done(const sim::ExperimentSpec&, const sim::TrialRecord& r, const double* W) override {
     trials_done_.fetch_add(1);
+    finished_.push_back(r);
     if (spec_.record_weights) weights_.emplace_back(r.trial, std::vector<double>(W, W + model::kSyn));
   }
   bool wants_poses() const override { return spec_.record_trajectory; }
@@ -317,6 +318,7 @@ class Recorder final : public sim::ExperimentObserver {
     experiment_ = experiment;
     cells_ = cells;
   }
+  const std::vector<sim::TrialRecord>& finished() const { return finished_; }
   void write(const std::string& dir, int k) {
     const std::string events = events_csv();
     if (spec_.record_activity) {
@@ -377,6 +379,7 @@ class Recorder final : public sim::ExperimentObserver {
   std::string traj_ = "";
   int explore_trial_ = 0, explore_poses_ = 0;
   std::vector<std::pair<int, std::vector<double>>> weights_;
+  std::vector<sim::TrialRecord> finished_;
 };
 
 // /t [T], /trial [T], /pose [T, 3] (x, y, theta), /reward [T], /action [T, 2] (angle,
@@ -446,7 +449,11 @@ ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::a
       rec.set_activity(it.dir + "/activity", it.spec.index, it.record_activity ? &cells.at(it.dir) : nullptr);
       try {
         sim::ExperimentResult r = sim::run_experiment(*it.params, it.spec, &rec, &stop);
-        if (r.interrupted) break;
+        if (r.interrupted) {
+          std::lock_guard<std::mutex> lock(mu);
+          out.partial.insert(out.partial.end(), rec.finished().begin(), rec.finished().end());
+          break;
+        }
         std::string text = part_provenance_line(it.digest) + "\n" + trials_header() + "\n";
         for (const auto& t : r.trials) text += trial_line(t) + "\n";
         rec.write(it.dir, it.spec.index);
@@ -533,6 +540,7 @@ RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop) {
     it.spec.condition = spec.condition;
     it.spec.shared_condition = spec.condition;
     it.spec.trials = spec.trials;
+    it.spec.robot = spec.robot;
     it.record_trajectory = spec.record_trajectory;
     it.record_weights = spec.record_weights;
     it.record_activity = spec.record_activity;
@@ -556,6 +564,7 @@ RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop) {
     }
   }
   for (const Failure& f : io.failures) out.failures.push_back({items[std::size_t(f.experiment)].spec.index, f.message});
+  out.partial = io.partial;
   out.interrupted = stop.load();  // a stop request at any moment is reported (exit 128 + signal)
   out.simulated_seconds = io.simulated_seconds;
   out.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -46,6 +46,7 @@ struct RunSpec {
   bool resume = false;
   bool quiet = false;              // no progress line
   std::string label;               // progress prefix
+  sim::RobotLink* robot = nullptr; // an outside robot for every experiment (ros-run), not owned
 };
 
 struct Failure {
@@ -56,6 +57,7 @@ struct Failure {
 struct RunOutcome {
   std::vector<std::vector<sim::TrialRecord>> trials;  // by experiment; empty if not finished
   std::vector<bool> done;
+  std::vector<sim::TrialRecord> partial;  // the finished trials of the experiment an interrupt stopped
   std::vector<Failure> failures;
   int completed = 0;   // finished now or found on disk
   int resumed = 0;     // found on disk
@@ -80,6 +82,7 @@ struct ItemsOutcome {
   std::vector<std::vector<sim::TrialRecord>> trials;  // by item (empty if not finished)
   std::vector<bool> done;
   std::vector<Failure> failures;                      // experiment = item index
+  std::vector<sim::TrialRecord> partial;              // an interrupted item's finished trials
   double simulated_seconds = 0;
   std::string fatal;                                  // an I/O failure stopped the run
 };

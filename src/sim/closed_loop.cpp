@@ -29,10 +29,12 @@ constexpr double kPoseDt = 0.01;        // s between recorded poses (ExperimentO
 constexpr double kKnotTol = 1e-12;      // s, a knot or a target this close is reached
 constexpr double kExploredTol = 1e-9;   // s of exploration below which none happened
 
-// The registered body of body.model, polling `stop` between its physics substeps.
-std::unique_ptr<body::Body> make_body(const model::Params& p, const std::atomic<bool>* stop) {
+// The registered body of body.model (or the spec's outside robot), polling `stop` between its
+// physics substeps.
+std::unique_ptr<body::Body> make_body(const model::Params& p, const ExperimentSpec& spec, const std::atomic<bool>* stop) {
   body::BodyConfig cfg = body_config(p);
   cfg.stop = stop;
+  if (spec.robot) return spec.robot->make_body(cfg);
   return body::registry().at(p.body_model).make(cfg);
 }
 
@@ -52,7 +54,7 @@ struct Context {
       : p(p_), spec(spec_), obs(obs_), stop(stop_), net(p_), W0(initial_weights(net, spec_)), replay_draws(replay_stream(spec_)),
         starts(spec_.seed, {spec_.shared_condition, std::uint64_t(spec_.index), streams::kStarts}),
         drng(spec_.seed, {spec_.condition, std::uint64_t(spec_.index), streams::kDecisions}), dm(net, drng),
-        body(make_body(p_, stop_)), task(p_), man(p_), ep(p_, spec_, obs_, task) {}
+        body(make_body(p_, spec_, stop_)), task(p_), man(p_), ep(p_, spec_, obs_, task) {}
   bool stopped() const { return stop_requested(stop); }
 
   const model::Params& p;
@@ -115,7 +117,9 @@ class CountedClock final : public Clock {
   Probe probe() override {
     q_ = body_->pose();
     eng_.set_time(robot_clock_);
-    return {task_.in_goal(ep_.trial(), q_.x, q_.y), t_.it >= timeout_iters_, body_->sonar() < p_.sonar_threshold, false};
+    const std::optional<bool> signal = spec_.robot ? spec_.robot->at_goal() : std::nullopt;
+    const bool goal = signal ? *signal : task_.in_goal(ep_.trial(), q_.x, q_.y);
+    return {goal, t_.it >= timeout_iters_, body_->sonar() < p_.sonar_threshold, false};
   }
   void explore() override { explore_step(t_, q_); }
   bool reward_period() override { return reward_period(q_); }

@@ -22,6 +22,8 @@
 #include <atomic>
 #include <cstdint>
 #include <limits>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -45,6 +47,18 @@ struct TrialRecord {
   double pinned_s = 0;
 };
 
+// An outside robot (src/ros/: a robot over ROS) in place of body.model's body: the closed loop
+// and its clocks are unchanged; only where the body's pose, sonar and motion come from differs.
+class RobotLink {
+ public:
+  virtual ~RobotLink() = default;
+  // The experiment's body (made once per experiment, before its first trial).
+  virtual std::unique_ptr<body::Body> make_body(const body::BodyConfig& cfg) = 0;
+  // The robot's own goal signal now (a reward topic), for the counted clock's goal test; nullopt:
+  // the task's test on the pose (always, on the exact clock).
+  virtual std::optional<bool> at_goal() { return std::nullopt; }
+};
+
 struct ExperimentSpec {
   int index = 0;                 // experiment number k (0-based)
   std::uint64_t seed = 1;
@@ -52,6 +66,7 @@ struct ExperimentSpec {
   std::uint64_t shared_condition = 0;  // initial weights and start poses (paired sweeps: one for all)
   int trials = 20;
   const std::vector<double>* initial_weights = nullptr;  // column-major 72 x 100; null: from the seed
+  RobotLink* robot = nullptr;    // not owned; null: the registered body of body.model
 };
 
 // One activity sample (ExperimentObserver::activity): the network as it is at time t.
