@@ -48,21 +48,21 @@ BagTrajectory read_bag_trajectory(const std::string& path, const std::string& po
   if (!reward_topic.empty() && listing.find(reward_topic + " (") == std::string::npos)
     throw InputError("--reward-topic " + reward_topic + " is not in " + path + " (it has " + listing + ")");
 
+  // The reward at a pose message: the last reward message recorded at or before it (bag times).
+  std::vector<std::pair<std::uint64_t, int>> rewards;
+  if (!reward_topic.empty())
+    for (const rosbag::MessageInstance& m : rosbag::View(bag, rosbag::TopicQuery(reward_topic)))
+      if (const auto r = m.instantiate<std_msgs::UInt8>()) rewards.emplace_back(m.getTime().toNSec(), r->data != 0 ? 1 : 0);
   const sim::Task task(p);
-  std::vector<std::string> topics{pose_topic};
-  if (!reward_topic.empty()) topics.push_back(reward_topic);
-  rosbag::View view(bag, rosbag::TopicQuery(topics));
   std::string text = "t,x,y,theta,reward\n";
   bool first = true;
   std::int64_t ns0 = 0;
   double last_t = -1;
+  std::size_t next_reward = 0;
   int reward = 0;
-  for (const rosbag::MessageInstance& m : view) {
-    if (m.getTopic() == reward_topic) {
-      if (const auto r = m.instantiate<std_msgs::UInt8>()) reward = r->data != 0 ? 1 : 0;
-      continue;
-    }
-    ros::Time stamp = m.getTime();
+  for (const rosbag::MessageInstance& m : rosbag::View(bag, rosbag::TopicQuery(pose_topic))) {
+    const ros::Time recorded = m.getTime();
+    ros::Time stamp = recorded;
     double x = 0, y = 0, theta = 0;
     if (const auto q = m.instantiate<geometry_msgs::Pose2D>()) {
       x = q->x, y = q->y, theta = roslink::from_miro_heading(q->theta);
@@ -70,10 +70,11 @@ BagTrajectory read_bag_trajectory(const std::string& path, const std::string& po
       const auto& qq = o->pose.pose.orientation;
       x = o->pose.pose.position.x, y = o->pose.pose.position.y;
       theta = std::atan2(2 * (qq.w * qq.z + qq.x * qq.y), 1 - 2 * (qq.y * qq.y + qq.z * qq.z));
-      if (!o->header.stamp.isZero()) stamp = o->header.stamp;
+      stamp = o->header.stamp;
     } else {
       continue;
     }
+    while (next_reward < rewards.size() && rewards[next_reward].first <= recorded.toNSec()) reward = rewards[next_reward++].second;
     ++out.messages;
     const std::int64_t ns = std::int64_t(stamp.toNSec());
     if (first) ns0 = ns, first = false;

@@ -273,7 +273,7 @@ int cmd_ros_robot(int argc, char** argv) {
   check_types({{names.pose, kPoseType}, {names.sonar, kSonarType}, {names.odom, kOdomType}, {names.reward, kRewardType},
                {names.cmd_vel, kCmdType}, {names.step, kLockstepType}, {names.state, kLockstepType}, {"/clock", kClockType}},
               "ros-robot");
-  if (mode != ClockMode::realtime) ros::param::set("/use_sim_time", true);
+  ros::param::set("/use_sim_time", mode != ClockMode::realtime);  // nodes started after it follow its clock
   Server server(rc.params, names, mode, period);
   std::cerr << "ros-robot: serving /" << names.robot << " (" << body::registry().names()[std::size_t(rc.params.body_model)] << " body, clock " << clock << ") at "
             << ros::master::getURI() << "\n";

@@ -119,6 +119,7 @@ struct Link::Impl {
       ticking = true;
     }
     next_tick += ros::Duration(h);
+    const ros::WallTime waiting = ros::WallTime::now();
     while (true) {
       const ros::Time now = ros::Time::now();
       if (now >= next_tick) {
@@ -133,6 +134,8 @@ struct Link::Impl {
       queue.callAvailable(ros::WallDuration(std::min(0.002, (next_tick - now).toSec())));
       poll();
       check_alive();
+      if ((ros::WallTime::now() - waiting).toSec() > opt.timeout)
+        fail("ROS time stands still (/use_sim_time is set, but nothing publishes /clock for " + num(opt.timeout) + " s)");
     }
     queue.callAvailable();
     check_alive();
