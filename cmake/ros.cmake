@@ -6,7 +6,8 @@
 set(REVREPLAY_ROS AUTO CACHE STRING "ROS link (src/ros/): AUTO (when found), ON (required) or OFF")
 set_property(CACHE REVREPLAY_ROS PROPERTY STRINGS AUTO ON OFF)
 set(REVREPLAY_HAVE_ROS OFF)
-if(NOT REVREPLAY_ROS STREQUAL "OFF" AND NOT REVREPLAY_FUZZ)
+# Not under the sanitizers or the fuzzer: roscpp's own allocations at exit would read as leaks.
+if(NOT REVREPLAY_ROS STREQUAL "OFF" AND NOT REVREPLAY_FUZZ AND NOT REVREPLAY_SANITIZE)
   set(_ros_missing "")
   set(_ros_incs "")
   foreach(h ros/ros.h rosbag/bag.h geometry_msgs/Pose2D.h geometry_msgs/TwistStamped.h sensor_msgs/Range.h

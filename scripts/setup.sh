@@ -7,6 +7,12 @@ pkgs=(build-essential cmake pkg-config libsundials-dev libeigen3-dev libode-dev
       libboost-program-options-dev libssl-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev
       python3-matplotlib python3-scipy python3-numpy python3-pandas
       python3-dev pybind11-dev python3-pybind11 libhdf5-dev python3-h5py ffmpeg python3-pil)
+# ROS 1 for the ros room (docs/ros.md): roscpp, rosbag, the message headers, and the master,
+# roslaunch, rostopic, rosbag and rospy that the ROS tests run.
+pkgs+=(libroscpp-dev librosbag-dev libgeometry-msgs-dev libsensor-msgs-dev libstd-msgs-dev libnav-msgs-dev
+       libros-rosgraph-msgs-dev libstd-srvs-dev python3-rosmaster python3-roslaunch python3-rostopic
+       python3-rosservice python3-rospy python3-rosbag python3-geometry-msgs python3-sensor-msgs
+       python3-std-msgs python3-nav-msgs)
 missing=()
 for p in "${pkgs[@]}"; do dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p"); done
 if [ ${#missing[@]} -gt 0 ]; then

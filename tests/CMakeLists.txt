@@ -66,3 +66,24 @@ endif()
 # docs/architecture.md (who may include whom); violations are named file:line.
 add_test(NAME Layering.IncludesFollowTheRooms
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/release/layering_test.sh ${PROJECT_SOURCE_DIR})
+
+# The ROS link against real ROS (tests/ros/ros_test.py, docs/ros.md): each case starts a private
+# roscore on a free loopback port and stops everything it started. Registered only in a build with
+# ROS and with roscore, rostopic, rosbag and rospy installed (scripts/setup.sh installs them).
+if(REVREPLAY_HAVE_ROS)
+  find_program(REVREPLAY_ROSCORE roscore)
+  find_program(REVREPLAY_ROSTOPIC rostopic)
+  find_program(REVREPLAY_ROSBAG rosbag)
+  find_program(REVREPLAY_ROSLAUNCH roslaunch)
+  execute_process(COMMAND /usr/bin/python3 -c "import rospy, rosbag, geometry_msgs.msg, sensor_msgs.msg"
+                  RESULT_VARIABLE _rospy_missing OUTPUT_QUIET ERROR_QUIET)
+  if(REVREPLAY_ROSCORE AND REVREPLAY_ROSTOPIC AND REVREPLAY_ROSBAG AND REVREPLAY_ROSLAUNCH AND _rospy_missing EQUAL 0)
+    foreach(case identity realtime lost wrongtype bag rospy topics)
+      add_test(NAME ROS.${case} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/ros/ros_test.py ${case}
+               $<TARGET_FILE:revreplay> ${PROJECT_SOURCE_DIR})
+      set_tests_properties(ROS.${case} PROPERTIES TIMEOUT 240 LABELS ros)
+    endforeach()
+  else()
+    message(STATUS "ROS tests: not registered (roscore, rostopic, rosbag, roslaunch or python3-rospy missing)")
+  endif()
+endif()

@@ -270,10 +270,12 @@ int cmd_ros_robot(int argc, char** argv) {
   sim::preflight(rc.params);
   init(remaps, names.robot + "_robot", false);
   check_master(5.0);
+  // Before the node starts: nodes started after it follow its clock (roscpp then subscribes /clock
+  // in this node too, which changes nothing here: it paces itself on the wall clock).
+  ros::param::set("/use_sim_time", mode != ClockMode::realtime);
   check_types({{names.pose, kPoseType}, {names.sonar, kSonarType}, {names.odom, kOdomType}, {names.reward, kRewardType},
                {names.cmd_vel, kCmdType}, {names.step, kLockstepType}, {names.state, kLockstepType}, {"/clock", kClockType}},
               "ros-robot");
-  ros::param::set("/use_sim_time", mode != ClockMode::realtime);  // nodes started after it follow its clock
   Server server(rc.params, names, mode, period);
   std::cerr << "ros-robot: serving /" << names.robot << " (" << body::registry().names()[std::size_t(rc.params.body_model)] << " body, clock " << clock << ") at "
             << ros::master::getURI() << "\n";
