@@ -35,8 +35,6 @@
 namespace revreplay::roslink {
 namespace {
 
-namespace po = boost::program_options;
-
 constexpr const char* kUsage =
     "usage: revreplay ros-robot [--robot-name miro] [--clock realtime|rate|lockstep] [--rate 10] [--period 0.01]\n"
     "                           [--duration S] [--body ode|kinematic] [--preset ...] [--set key=value ...]\n"
@@ -49,6 +47,19 @@ constexpr const char* kUsage =
     "running roscore (ROS_MASTER_URI). Stops on Ctrl-C or after --duration simulated seconds.";
 
 enum class ClockMode { realtime, rate, lockstep };
+
+po::options_description robot_options() {
+  po::options_description desc("ros-robot options");
+  desc.add_options()
+      ("robot-name", po::value<std::string>(), "the robot's name: topics under /<name> (default $MIRO_ROBOT_NAME, else miro)")
+      ("clock", po::value<std::string>()->default_value("realtime"), "realtime | rate | lockstep (docs/ros.md)")
+      ("rate", po::value<double>()->default_value(10.0), "--clock rate: simulated seconds per wall-clock second")
+      ("period", po::value<double>()->default_value(0.01), "control period (s of simulated time per step)")
+      ("duration", po::value<double>()->default_value(0.0), "stop after this many simulated seconds (0: on Ctrl-C)")
+      ("body", po::value<std::string>(), "robot body: ode|kinematic (body.model)");
+  cli::add_model_options(desc);
+  return desc;
+}
 
 class Server {
  public:
@@ -235,27 +246,12 @@ class Server {
   std::deque<long> order_;
 };
 
-po::options_description robot_options() {
-  po::options_description desc("ros-robot options");
-  desc.add_options()
-      ("robot-name", po::value<std::string>(), "the robot's name: topics under /<name> (default $MIRO_ROBOT_NAME, else miro)")
-      ("clock", po::value<std::string>()->default_value("realtime"), "realtime | rate | lockstep (docs/ros.md)")
-      ("rate", po::value<double>()->default_value(10.0), "--clock rate: simulated seconds per wall-clock second")
-      ("period", po::value<double>()->default_value(0.01), "control period (s of simulated time per step)")
-      ("duration", po::value<double>()->default_value(0.0), "stop after this many simulated seconds (0: on Ctrl-C)")
-      ("body", po::value<std::string>(), "robot body: ode|kinematic (body.model)");
-  cli::add_model_options(desc);
-  return desc;
-}
-
 }  // namespace
 
 int cmd_ros_robot(int argc, char** argv) {
-  std::map<std::string, std::string> remaps;
-  std::vector<char*> args = without_remaps(argc, argv, remaps);
-  po::options_description desc = robot_options();
   po::variables_map vm;
-  if (!cli::parse(int(args.size()), args.data(), desc, vm, kUsage)) return 0;
+  std::map<std::string, std::string> remaps;  // (roslaunch's __name:= and __log:=)
+  if (!parse_options(argc, argv, robot_options(), vm, kUsage, remaps)) return 0;
   const io::ResolvedConfig rc = cli::resolve_run_model(vm);
   const std::string clock = vm["clock"].as<std::string>();
   const ClockMode mode = clock == "realtime" ? ClockMode::realtime

@@ -24,8 +24,6 @@
 namespace revreplay::roslink {
 namespace {
 
-namespace po = boost::program_options;
-
 constexpr const char* kUsage =
     "usage: revreplay ros-run --out DIR [--mode lockstep|realtime] [--robot-name miro] [--start place|drive]\n"
     "                         [--reward pose|topic] [--robot-timeout 5] [every option of `revreplay run`]\n"
@@ -91,10 +89,8 @@ std::string trials_text(const experiment::RunOutcome& o) {
 
 int cmd_ros_run(int argc, char** argv) {
   std::map<std::string, std::string> remaps;
-  std::vector<char*> args = without_remaps(argc, argv, remaps);
-  po::options_description desc = ros_run_options();
   po::variables_map vm;
-  if (!cli::parse(int(args.size()), args.data(), desc, vm, kUsage)) return 0;
+  if (!parse_options(argc, argv, ros_run_options(), vm, kUsage, remaps)) return 0;
   if (!vm.count("out")) throw InputError("--out is required (see --help)");
   const io::ResolvedConfig rc = cli::resolve_run_model(vm);
   if (vm.count("threads") && vm["threads"].as<int>() != 1)

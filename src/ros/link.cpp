@@ -6,6 +6,7 @@
 #include <cctype>
 #include <cstdlib>
 
+#include "cli/common.hpp"
 #include "common/errors.hpp"
 
 namespace revreplay::roslink {
@@ -37,6 +38,12 @@ std::vector<char*> without_remaps(int argc, char** argv, std::map<std::string, s
     else out.push_back(argv[i]);
   }
   return out;
+}
+
+bool parse_options(int argc, char** argv, const boost::program_options::options_description& desc,
+                   boost::program_options::variables_map& vm, const char* usage, std::map<std::string, std::string>& remaps) {
+  std::vector<char*> args = without_remaps(argc, argv, remaps);
+  return cli::parse(int(args.size()), args.data(), desc, vm, usage);
 }
 
 void init(const std::map<std::string, std::string>& remaps, const std::string& node_name, bool anonymous) {

@@ -3,12 +3,15 @@
 // master or a wrong message type into an error naming the topic.
 #pragma once
 
+#include <boost/program_options.hpp>
 #include <map>
 #include <string>
 #include <utility>
 #include <vector>
 
 namespace revreplay::roslink {
+
+namespace po = boost::program_options;
 
 // The topics, services and their types under /<robot> (docs/ros.md's table).
 struct Names {
@@ -32,6 +35,9 @@ std::string robot_name(const std::string& option);
 // The command's arguments without ROS's remapping arguments (name:=value, as roslaunch adds
 // __name:= and __log:=), which go to `remaps`.
 std::vector<char*> without_remaps(int argc, char** argv, std::map<std::string, std::string>& remaps);
+// A ROS command's options: its remapping arguments into `remaps`, the rest parsed by cli::parse
+// (false: --help was printed).
+bool parse_options(int argc, char** argv, const po::options_description& desc, po::variables_map& vm, const char* usage, std::map<std::string, std::string>& remaps);
 // ros::init for a command, without roscpp's SIGINT handler: revreplay's own
 // (common/interrupt.hpp) stops the command.
 void init(const std::map<std::string, std::string>& remaps, const std::string& node_name, bool anonymous);
