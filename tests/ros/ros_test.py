@@ -299,7 +299,8 @@ def case_topics():
                  (clock, sorted(seen), sorted(want), sorted(want - seen), sorted(seen - want)))
         print("--clock %s: %d topics and services, exactly the documented ones" % (clock, len(seen)))
         stop(r)
-        wait_for(lambda: not has_service(master, "/miro/sim/reset"), "ros-robot to leave")
+        wait_for(lambda: not any("/miro_robot" in nodes for kind in master.getSystemState("/test")[2] for _, nodes in kind),
+                 "ros-robot to leave the master")
 
 
 try:
