@@ -7,6 +7,10 @@ set(REVREPLAY_ROS AUTO CACHE STRING "ROS link (src/ros/): AUTO (when found), ON 
 set_property(CACHE REVREPLAY_ROS PROPERTY STRINGS AUTO ON OFF)
 set(REVREPLAY_HAVE_ROS OFF)
 # Not under the sanitizers or the fuzzer: roscpp's own allocations at exit would read as leaks.
+set(_ros_why "")
+if(REVREPLAY_FUZZ OR REVREPLAY_SANITIZE)
+  set(_ros_why "; not built under the sanitizers or the fuzzer")
+endif()
 if(NOT REVREPLAY_ROS STREQUAL "OFF" AND NOT REVREPLAY_FUZZ AND NOT REVREPLAY_SANITIZE)
   set(_ros_missing "")
   set(_ros_incs "")
@@ -46,4 +50,6 @@ if(NOT REVREPLAY_ROS STREQUAL "OFF" AND NOT REVREPLAY_FUZZ AND NOT REVREPLAY_SAN
     set(REVREPLAY_HAVE_ROS ON)
     message(STATUS "ROS link: on (ros-robot, ros-run, trace --bag)")
   endif()
+else()
+  message(STATUS "ROS link: off (REVREPLAY_ROS=${REVREPLAY_ROS}${_ros_why})")
 endif()
