@@ -4,8 +4,9 @@
 # integrator, --record-trajectory / --record-activity, wall.network=running and sample mode with
 # trial.reset=all. Every output file is compared with cmp but manifest.json and provenance.json
 # (they record the version and git revision), and parts/*.csv are compared without their first
-# line (the hash of that provenance). HDF5 files (trace.h5, activity .h5) are compared value for
-# value (scripts/h5_same.py): their bytes differ between two runs of the same binary (the
+# line (the hash of that provenance); trial tables on the reference's columns (later releases
+# append columns: goal_x, goal_y after 0.4.0), and the ownership marker is not compared. HDF5
+# files (trace.h5, activity .h5) are compared value for value (scripts/h5_same.py): their bytes differ between two runs of the same binary (the
 # manifest attribute's wall time, the library's object layout).
 #   usage: scripts/compare_outputs.sh NEW_BINARY REF_BINARY [REF_DATA_DIR] [WORK_DIR]
 # Exits 1 if any file differs or is missing on either side.
@@ -25,10 +26,16 @@ run() {
   n=$((n + 1))
   if [ $a != $b ]; then echo "DIFF $name: exit $a (new) vs $b (ref)"; fail=1; return; fi
   local files f bad=0
-  files=$( (cd "$work/new/$name" 2>/dev/null && find . -type f; cd "$work/ref/$name" 2>/dev/null && find . -type f) | grep -vE '(manifest|provenance).json$' | sort -u)
+  files=$( (cd "$work/new/$name" 2>/dev/null && find . -type f; cd "$work/ref/$name" 2>/dev/null && find . -type f) | grep -vE '(manifest|provenance|\.revreplay-output).json$' | sort -u)
   for f in $files; do
-    if [[ $f == ./parts/* ]]; then  # the first line is the hash of the provenance (version, revision)
-      cmp -s <(tail -n +2 "$work/new/$name/$f" 2>/dev/null) <(tail -n +2 "$work/ref/$name/$f" 2>/dev/null) || { echo "DIFF $name: $f"; bad=1; }
+    if [[ $f == ./parts/* || $f == */trials.csv || $f == */trials_all.csv ]]; then
+      # Parts: the first line is the hash of the provenance (version, revision). Trial tables:
+      # columns appended since the reference (goal_x, goal_y after 0.4.0) are left out, and the
+      # reference's columns must be the new table's leading columns, byte for byte.
+      local skip=1; [[ $f == ./parts/* ]] && skip=2
+      local nc; nc=$(tail -n +"$skip" "$work/ref/$name/$f" 2>/dev/null | head -n 1 | awk -F, '{print NF}')
+      [ -n "$nc" ] || nc=1
+      cmp -s <(tail -n +"$skip" "$work/new/$name/$f" 2>/dev/null | cut -d, -f"1-$nc") <(tail -n +"$skip" "$work/ref/$name/$f" 2>/dev/null) || { echo "DIFF $name: $f"; bad=1; }
     elif [[ $f == *.h5 ]]; then  # HDF5: the same values and attributes (scripts/h5_same.py), not bytes
       /usr/bin/python3 "$src/scripts/h5_same.py" "$work/new/$name/$f" "$work/ref/$name/$f" >/dev/null 2>&1 || { echo "DIFF $name: $f"; bad=1; }
     elif ! cmp -s "$work/new/$name/$f" "$work/ref/$name/$f"; then echo "DIFF $name: $f"; bad=1; fi
