@@ -35,8 +35,8 @@ inline double safe_norm(I n, F f) {
   double m = 0;
   for (I i = 0; i < n; ++i) m = std::fmax(m, std::fabs(f(i)));
   if (!(m > 0) || !std::isfinite(m)) return std::sqrt(n2);  // all zero, or a non-finite value: as is
-  const double inv = 1.0 / m;
-  return m * std::sqrt(fixed_sum(n, [&](I i) { return (f(i) * inv) * (f(i) * inv); }));
+  // (Divided, not multiplied by 1 / m: for a subnormal m, 1 / m is infinite and 0 * inf a NaN.)
+  return m * std::sqrt(fixed_sum(n, [&](I i) { return (f(i) / m) * (f(i) / m); }));
 }
 
 }  // namespace revreplay::common

@@ -17,13 +17,18 @@
 #include <sys/mount.h>
 #include <sys/stat.h>
 
+#include <algorithm>
+#include <cfloat>
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <set>
+#include <sstream>
 #include <thread>
 
+#include "common/reduce.hpp"
 #include "io/manifest.hpp"
 #include "test_support.hpp"
 
@@ -572,5 +577,97 @@ TEST(Edges, OddFilesGetMessagesThatSayWhatIsWrong) {
   for (const std::string& cmd : std::vector<std::string>{"trace --trajectory " + traj(), "accuracy --trajectory " + traj()}) {
     EXPECT_EQ(test::run_cli(cmd + " --out " + tmp.str("full"), &err), 2);
     EXPECT_EQ(err.find("--resume"), std::string::npos) << err;
+  }
+}
+
+namespace {
+
+// A 72 x 100 weights CSV (rows: action cells, columns: place cells) and back.
+std::vector<std::vector<double>> read_weights_csv(const std::string& path) {
+  std::vector<std::vector<double>> rows;
+  std::istringstream in(slurp(path));
+  for (std::string line; std::getline(in, line);) {
+    std::vector<double> r;
+    std::istringstream ls(line);
+    for (std::string f; std::getline(ls, f, ',');) r.push_back(std::strtod(f.c_str(), nullptr));
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+double column_norm(const std::vector<std::vector<double>>& W, std::size_t j) {  // scaled: no overflow here either
+  double m = 0;
+  for (const auto& r : W) m = std::max(m, std::fabs(r.at(j)));
+  if (!(m > 0)) return 0;
+  double s = 0;
+  for (const auto& r : W) s += (r[j] / m) * (r[j] / m);
+  return m * std::sqrt(s);
+}
+
+}  // namespace
+
+TEST(Edges, WeightNormsNeitherOverflowNorUnderflow) {
+  // The norm itself: sqrt of the fixed-order sum, bit for bit, for a normal column; the scaled
+  // norm where the squares overflow (1e200, a single 1e308) or underflow (1e-200).
+  std::vector<double> v(72);
+  for (int i = 0; i < 72; ++i) v[std::size_t(i)] = 0.01 * (i + 1);
+  const auto at = [&](int i) { return v[std::size_t(i)]; };
+  EXPECT_EQ(common::safe_norm(72, at), std::sqrt(common::fixed_sum(72, [&](int i) { return at(i) * at(i); })));
+  for (double big : {1e155, 1e200, 1e-170, 1e-200}) {
+    for (double& x : v) x = big;
+    EXPECT_NEAR(common::safe_norm(72, at) / (big * std::sqrt(72.0)), 1.0, 1e-14) << big;
+  }
+  std::fill(v.begin(), v.end(), 0.0);
+  v[3] = 1e308;
+  EXPECT_EQ(common::safe_norm(72, at), 1e308);
+  v[3] = DBL_TRUE_MIN;
+  EXPECT_EQ(common::safe_norm(72, at), DBL_TRUE_MIN);
+
+  // Through the command line, both loops: columns of 1e155 (the case), a single 1e308,
+  // 1e-200 and mixed 1e200 entries come out with unit norm, in their own proportions (they used
+  // to collapse to ~1e-10 or to a column of zeros). The published loop normalises a column when
+  // it updates it (as the published code does); the continuous model at the start.
+  test::TempDir tmp;
+  std::string csv;
+  for (int i = 0; i < 72; ++i) {
+    for (int j = 0; j < 100; ++j) {
+      const double w = j == 0 ? (i == 3 ? 1e308 : 0.0) : j == 1 ? 1e-200 : j == 2 ? 1e200 * (1 + i % 3) : 1e155;
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.17g", w);
+      if (j) csv += ',';
+      csv += buf;
+    }
+    csv += "\n";
+  }
+  write_file(tmp.str("w.csv"), csv);
+  const auto W0 = read_weights_csv(tmp.str("w.csv"));
+  for (const std::string integ : {"euler", "cvode"}) {
+    const std::string out = tmp.str("t_" + integ);
+    std::string err;
+    ASSERT_EQ(test::run_cli("trace --trajectory " + test::source("validation/trajectories/winding_two_goals.csv") + " --weights " +
+                                tmp.str("w.csv") + " --integrator " + integ + " --out " + out,
+                            &err),
+              0)
+        << err;
+    const auto W = read_weights_csv(out + "/weights_final.csv");
+    ASSERT_EQ(W.size(), 72u);
+    int normalised = 0, huge_normalised = 0;
+    for (std::size_t j = 0; j < 100; ++j) {
+      for (const auto& r : W) ASSERT_TRUE(std::isfinite(r.at(j)) && r[j] >= 0) << integ << " column " << j;
+      const double n = column_norm(W, j);
+      bool same = true;
+      for (std::size_t i = 0; i < 72; ++i) same = same && W[i][j] == W0[i][j];
+      if (integ == "euler" && same) continue;  // a column the published loop never updated
+      EXPECT_NEAR(n, 1.0, 1e-6) << integ << " column " << j;
+      ++normalised;
+      if (j >= 3) ++huge_normalised;
+    }
+    EXPECT_GT(huge_normalised, 10) << integ;
+    if (integ == "cvode") {
+      EXPECT_EQ(normalised, 100);
+      EXPECT_NEAR(W[3][0], 1.0, 1e-6);                           // the single 1e308 entry
+      EXPECT_NEAR(W[10][1], 1.0 / std::sqrt(72.0), 1e-6);         // 1e-200 everywhere
+      EXPECT_NEAR(W[1][2] / W[0][2], 2.0, 1e-6);                  // 1e200 x (1, 2, 3): proportions kept
+    }
   }
 }
