@@ -288,6 +288,12 @@ def case_topics():
             m = re.match(r"\s*\* (\S+) \[(\S+)\] (\d+) (publisher|subscriber)", line)
             if m and m.group(1) != "/rosout" and m.group(1) != "/rosout_agg":
                 seen.add((m.group(1), m.group(2), section))
+        # Only what ros-robot itself publishes or subscribes: roscore's rosout node subscribes /clock
+        # too when it started after a robot had set /use_sim_time (a race with roscore's start).
+        pubs, subs, _ = master.getSystemState("/test")[2]
+        mine = {(t, "publishes") for t, nodes in pubs if "/miro_robot" in nodes} | \
+               {(t, "subscribes") for t, nodes in subs if "/miro_robot" in nodes}
+        seen = {e for e in seen if (e[0], e[2]) in mine}
         svc, _ = run(["rosservice", "list"], timeout=30)
         for s in svc.stdout.split():
             if s.startswith("/miro/sim/"):
@@ -295,8 +301,9 @@ def case_topics():
                 seen.add((s, t.stdout.strip(), "service"))
         want = {(n, t, k) for (n, t, k, modes) in doc if clock in modes or modes == "all"}
         if seen != want:
-            fail("--clock %s: rostopic/rosservice see %s, docs/ros.md lists %s (missing %s, extra %s)" %
-                 (clock, sorted(seen), sorted(want), sorted(want - seen), sorted(seen - want)))
+            fail("--clock %s: rostopic/rosservice see %s, docs/ros.md lists %s (missing %s, extra %s); the master: %s" %
+                 (clock, sorted(seen), sorted(want), sorted(want - seen), sorted(seen - want),
+                  master.getSystemState("/test")[2]))
         print("--clock %s: %d topics and services, exactly the documented ones" % (clock, len(seen)))
         stop(r)
         wait_for(lambda: not any("/miro_robot" in nodes for kind in master.getSystemState("/test")[2] for _, nodes in kind),
