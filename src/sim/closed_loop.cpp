@@ -65,7 +65,7 @@ struct Context {
   Rng starts, drng;
   DecisionMaker dm;
   std::unique_ptr<body::Body> body;
-  const Task task;
+  Task task;  // (an outside agent may set the goal: ExperimentObserver::setup_trial)
   const Manoeuvre man;
   Episode ep;
 };
@@ -496,7 +496,11 @@ class ExactClock final : public Clock {
 
 // false when interrupted (the trial is then not finished).
 bool run_trial(Context& c, Clock& clock, int trial) {
-  const body::Pose s0 = c.task.start_pose(trial, c.starts);
+  body::Pose s0 = c.task.start_pose(trial, c.starts);
+  if (c.ep.steered()) {
+    GoalRegion goal = c.task.goal(trial);
+    if (c.obs->setup_trial(c.spec, trial, s0, goal)) c.task.set_goal(trial, goal);
+  }
   c.body->reset(s0);
   c.ep.begin(trial, clock.now(), s0);
   clock.begin_trial(trial);
@@ -517,6 +521,10 @@ bool run_trial(Context& c, Clock& clock, int trial) {
         break;
       case Episode::Test::none:
         clock.explore();
+        if (c.ep.abandoned()) {
+          c.ep.abandon(clock.engine());
+          return true;
+        }
         break;
     }
   }

@@ -27,6 +27,7 @@
 
 #include "body/body.hpp"
 #include "model/network.hpp"
+#include "model/task/kind.hpp"
 
 namespace revreplay::sim {
 
@@ -102,6 +103,15 @@ class ExperimentObserver {
   virtual double decide(const ExperimentSpec&, int /*trial*/, const DecisionPoint&) {
     return std::numeric_limits<double>::quiet_NaN();
   }
+  // An outside agent's say over a trial (only when wants_decisions()): before trial n, `start`
+  // is its start pose (drawn from the start stream either way) and `goal` the task's goal for
+  // it; the observer may replace the start, and returning true replaces the goal from trial n
+  // on. After each decide(), true abandons the trial there (as a time-out does: psi and e reset,
+  // event "abandoned", recorded as timed out).
+  virtual bool setup_trial(const ExperimentSpec&, int /*trial*/, body::Pose& /*start*/, model::task::GoalRegion& /*goal*/) {
+    return false;
+  }
+  virtual bool abandon_trial() { return false; }
   virtual void activity(const ExperimentSpec&, int /*trial*/, const ActivitySample&) {}
 };
 

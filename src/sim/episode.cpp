@@ -88,6 +88,7 @@ void Episode::begin(int trial, double t, const body::Pose& start) {
   ds_ = Stats{};
   pins_.reset();
   streak_ = 0;
+  abandoned_ = false;
   if (obs_ && trial > 1 && task_.moved(trial) && !task_.moved(trial - 1)) obs_->event(spec_, trial, t, "goal_moved");
   target_ = start.theta;
 }
@@ -114,6 +115,12 @@ void Episode::time_out(Engine& eng) {
   forward(eng.events());
 }
 
+void Episode::abandon(Engine& eng) {
+  rec_.timed_out = true;
+  eng.reset("abandoned");
+  forward(eng.events());
+}
+
 void Episode::goal(double t, const Engine& eng) {
   if (obs_) obs_->event(spec_, rec_.trial, t, "goal");
   injections_ = eng.protocol().injections();
@@ -130,6 +137,7 @@ void Episode::decide(const Decision& d) {
 // network's when the agent returns NaN.
 void Episode::steer(const DecisionPoint& point) {
   const double h = obs_->decide(spec_, rec_.trial, point);
+  abandoned_ = obs_->abandon_trial();
   if (!std::isfinite(h)) return;
   double w = std::fmod(h, 2 * std::numbers::pi);
   if (w < 0) w += 2 * std::numbers::pi;

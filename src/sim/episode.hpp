@@ -91,6 +91,10 @@ class Episode {
   void after_wall(double heading) { target_ = heading; }
   // The time-out: psi and e reset, the trial timed out.
   void time_out(Engine& eng);
+  // An outside agent abandoned the trial at its last decision (steer()): as a time-out, with the
+  // event "abandoned".
+  bool abandoned() const { return abandoned_; }
+  void abandon(Engine& eng);
   // The goal at time t: the event; then the reward period, whose injections reward_done counts.
   void goal(double t, const Engine& eng);
   void reward_done(const Engine& eng) { rec_.replays += int(eng.protocol().injections() - injections_); }
@@ -125,6 +129,7 @@ class Episode {
   double target_ = 0;
   int streak_ = 0;
   long injections_ = 0;
+  bool abandoned_ = false;
 };
 
 }  // namespace revreplay::sim

@@ -27,7 +27,27 @@ std::string num(double v) {
 
 std::string point(double x, double y) { return "(" + num(x) + ", " + num(y) + ")"; }
 
+bool stands(body::Body& b, const body::Pose& q, body::Pose* placed) {
+  b.reset(q);
+  const body::Pose r = b.pose();
+  if (placed) *placed = r;
+  return std::hypot(r.x - q.x, r.y - q.y) <= kPlaceTolerance;
+}
+
+bool reaches(body::Body& b, const GoalRegion& g) {
+  const double h = g.half_width * (1 - kGoalInset);
+  b.reset({std::clamp(0.0, g.x - h, g.x + h), std::clamp(0.0, g.y - h, g.y + h), 0.0});
+  const body::Pose r = b.pose();
+  return std::fabs(r.x - g.x) < g.half_width && std::fabs(r.y - g.y) < g.half_width;  // (Task::in_goal)
+}
+
+std::unique_ptr<body::Body> make_body(const model::Params& p) { return body::registry().at(p.body_model).make(body_config(p)); }
+
 }  // namespace
+
+bool can_stand(const model::Params& p, const body::Pose& q, body::Pose* placed) { return stands(*make_body(p), q, placed); }
+
+bool can_reach(const model::Params& p, const GoalRegion& g) { return reaches(*make_body(p), g); }
 
 void preflight(const model::Params& p) {
   const body::BodyConfig cfg = body_config(p);
@@ -40,9 +60,8 @@ void preflight(const model::Params& p) {
   }
   const std::string arena = " in an arena of radius " + num(p.arena_radius) + " m (body.model = " + name + ")";
   // Trial 1 starts where the parameters say, or the run is refused.
-  b->reset({p.start1_x, p.start1_y, p.start1_theta});
-  const body::Pose q = b->pose();
-  if (std::hypot(q.x - p.start1_x, q.y - p.start1_y) > kPlaceTolerance)
+  body::Pose q;
+  if (!stands(*b, {p.start1_x, p.start1_y, p.start1_theta}, &q))
     throw InputError("inconsistent parameters: start.first_x, start.first_y = " + point(p.start1_x, p.start1_y) +
                      ": the robot cannot stand there" + arena + "; it would be placed at " + point(q.x, q.y));
   // Every goal can be reached: the point of the goal square nearest the centre (a hair inside).
@@ -50,11 +69,7 @@ void preflight(const model::Params& p) {
   for (int trial : {1, p.goal_move_after + 1}) {
     if (trial > 1 && !task.moved(trial)) continue;
     const GoalRegion g = task.goal(trial);
-    const double h = g.half_width * (1 - kGoalInset);
-    const double px = std::clamp(0.0, g.x - h, g.x + h), py = std::clamp(0.0, g.y - h, g.y + h);
-    b->reset({px, py, 0.0});
-    const body::Pose r = b->pose();
-    if (!task.in_goal(trial, r.x, r.y))
+    if (!reaches(*b, g))
       throw InputError("inconsistent parameters: the goal square of trial " + std::to_string(trial) + " (centre " +
                        point(g.x, g.y) + ", half width " + num(g.half_width) + ") lies where the robot cannot reach" +
                        arena + "; move the goal (goal.x, goal.y" +

@@ -7,7 +7,9 @@
 
 #include <string>
 
+#include "body/body.hpp"
 #include "model/params.hpp"
+#include "model/task/kind.hpp"
 
 namespace revreplay::sim {
 
@@ -15,5 +17,11 @@ void preflight(const model::Params& p);
 // What preflight() depends on, as text: two parameter sets with the same key pass or fail it
 // alike (a sweep checks each distinct body, start and goal once, not every condition).
 std::string preflight_key(const model::Params& p);
+
+// The same checks for another start pose and goal (an outside agent's, MazeEnv's reset options):
+// whether the body stands at `q` when placed there (else `placed` is where it would be), and
+// whether it can reach the goal square `g` (its point nearest the arena's centre, a hair inside).
+bool can_stand(const model::Params& p, const body::Pose& q, body::Pose* placed = nullptr);
+bool can_reach(const model::Params& p, const model::task::GoalRegion& g);
 
 }  // namespace revreplay::sim

@@ -22,8 +22,10 @@ class Task {
  public:
   explicit Task(const model::Params& p);
 
-  // The goal of trial n (1-based).
-  GoalRegion goal(int trial) const { return kind_.goal(p_, trial); }
+  // The goal of trial n (1-based): the task kind's, or from trial `from` on one set by set_goal
+  // (an outside agent's, ExperimentObserver::setup_trial).
+  GoalRegion goal(int trial) const { return set_ && trial >= set_from_ ? set_goal_ : kind_.goal(p_, trial); }
+  void set_goal(int from, const GoalRegion& g) { set_ = true, set_from_ = from, set_goal_ = g; }
   // Whether trial n's goal differs from the first trial's (the goal_moved event is the first
   // trial for which it does).
   bool moved(int trial) const;
@@ -36,6 +38,9 @@ class Task {
  private:
   const model::Params p_;  // a copy: a Task may outlive the parameters it was built from
   const model::task::Kind& kind_;
+  bool set_ = false;
+  int set_from_ = 0;
+  GoalRegion set_goal_;
 };
 
 }  // namespace revreplay::sim
