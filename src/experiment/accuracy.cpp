@@ -157,37 +157,6 @@ double comparison_grid(const std::vector<double>& dts) {
   return g;
 }
 
-// The rows the published stepper sees at step dt: the pose interpolant on the dt grid, each
-// row's reward. A goal visit keeps reward +1 until the stepper's own reset (its counter t_r
-// is accumulated by adding dt, so at some dt it passes reward.goal_duration one row late), as
-// the published loop keeps the robot at the goal until then; otherwise the stepper would see
-// the visit end before its reset and skip the reset.
-std::vector<sim::TrajectoryRow> resampled(const std::vector<sim::TrajectoryRow>& rows, const sim::HermitePath& path,
-                                          double reward_duration, double dt) {
-  const double t0 = rows.front().t, t_end = rows.back().t;
-  std::vector<sim::TrajectoryRow> out;
-  std::size_t k = 0;
-  const long n = std::lround((t_end - t0) / dt);
-  long reward_rows = 0;
-  for (double tr = 0; tr <= reward_duration; tr += dt) ++reward_rows;
-  long keep = 0;  // rows of the current goal visit still to be marked +1
-  for (long i = 0; i <= n; ++i) {
-    const double t = t0 + double(i) * dt;
-    const std::size_t k_prev = k;
-    while (k + 1 < rows.size() && rows[k + 1].t <= t + 1e-9) ++k;
-    const body::Pose q = path.pose_at(t);
-    int reward = rows[k].reward;
-    const bool onset = reward > 0 && (i == 0 || out.back().reward <= 0) && (k != k_prev || i == 0);
-    if (onset) keep = reward_rows;
-    if (keep > 0) {
-      reward = 1;
-      --keep;
-    }
-    out.push_back({t, q.x, q.y, q.theta, reward});
-  }
-  return out;
-}
-
 // Fills row.err and row.err_dW: the errors of `a` against the reference `ref`.
 void block_errors(AccuracyRow& row, const std::vector<State>& a, const std::vector<State>& ref,
                   const std::vector<double>& times, const std::vector<std::pair<double, double>>& periods) {
@@ -342,7 +311,7 @@ AccuracyResult run_accuracy(const model::Params& base, const std::vector<sim::Tr
     q.method = "euler_published";
     q.value = dt;
     study.say("published stepper dt", dt);
-    block_errors(q, study.run(euler_overrides("published", dt), resampled(rows, tpath.path, base.reward_duration, dt), q),
+    block_errors(q, study.run(euler_overrides("published", dt), sim::resample_rows(rows, tpath.path, base.reward_duration, dt), q),
                  ref, res.times, periods);
     res.rows.push_back(q);
     e_pub.push_back(max_error(q));

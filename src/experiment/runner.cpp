@@ -445,7 +445,7 @@ RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop) {
 }
 
 RunOutcome run_in_memory(const Experiments& e, const std::function<sim::ExperimentObserver*(int)>& observer,
-                         const std::function<bool()>& poll) {
+                         const std::function<bool(int)>& poll) {
   sim::preflight(e.params);  // the body, the start pose and the goal's reach, before any work
   const auto t0 = std::chrono::steady_clock::now();
   RunOutcome out;
@@ -464,8 +464,8 @@ RunOutcome run_in_memory(const Experiments& e, const std::function<sim::Experime
     out.simulated_seconds += r.simulated_seconds;
     return true;
   };
-  const auto tick = [&](int) {
-    if (poll && !poll()) stop.store(true);
+  const auto tick = [&](int finished) {
+    if (poll && !poll(finished)) stop.store(true);
   };
   Pool pool = run_pool(n, e.threads, stop, job, std::chrono::milliseconds(50), tick);
   out.interrupted = stop.load();

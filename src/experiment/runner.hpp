@@ -108,11 +108,12 @@ RunOutcome run_experiments(const RunSpec& spec, const std::atomic<bool>& stop);
 
 // The same experiments in memory, on the same workers as run_experiments, with no files and no
 // progress line (the Python module's run). `observer(k)`, if given, is experiment k's observer.
-// `poll`, if given, is called on the calling thread about every 50 ms while they run; returning
-// false stops them (the outcome is then interrupted). A NumericalError fails only its experiment;
+// `poll(finished)`, if given, is called on the calling thread about every 50 ms while they run,
+// with the experiments finished so far (done or failed); returning false stops them (the outcome
+// is then interrupted). A NumericalError fails only its experiment;
 // any other exception is rethrown after every worker has stopped.
 RunOutcome run_in_memory(const Experiments& e, const std::function<sim::ExperimentObserver*(int)>& observer = {},
-                         const std::function<bool()>& poll = {});
+                         const std::function<bool(int finished)>& poll = {});
 
 // DIR/trials.csv from the finished experiments (in order) and DIR/failures.csv, into `files`.
 void write_trials(io::PendingFiles& files, const std::string& dir, const RunOutcome& o);

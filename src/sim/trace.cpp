@@ -23,6 +23,7 @@ using model::kSyn;
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kGridTolerance = 1e-6;  // off_grid_row: of dt
 constexpr std::size_t kStopPollRows = 1024;  // published rows between two polls of the stop flag (a power of two)
 
 double eps_of(double t) { return 1e-9 * std::max(1.0, std::fabs(t)); }
@@ -285,6 +286,39 @@ std::vector<double> random_weights(const model::Network& net, Rng& rng) {
     for (int j = 0; j < kPlace; ++j) W[std::size_t(j) * kAction + i] = rng.uniform();
   net.normalise_weights(W.data(), true);
   return W;
+}
+
+// (trace.hpp: the rows the published stepper sees at step dt.)
+std::vector<TrajectoryRow> resample_rows(const std::vector<TrajectoryRow>& rows, const HermitePath& path, double reward_duration,
+                                         double dt) {
+  const double t0 = rows.front().t, t_end = rows.back().t;
+  std::vector<TrajectoryRow> out;
+  std::size_t k = 0;
+  const long n = std::lround((t_end - t0) / dt);
+  long reward_rows = 0;
+  for (double tr = 0; tr <= reward_duration; tr += dt) ++reward_rows;
+  long keep = 0;  // rows of the current goal visit still to be marked +1
+  for (long i = 0; i <= n; ++i) {
+    const double t = t0 + double(i) * dt;
+    const std::size_t k_prev = k;
+    while (k + 1 < rows.size() && rows[k + 1].t <= t + 1e-9) ++k;
+    const body::Pose q = path.pose_at(t);
+    int reward = rows[k].reward;
+    const bool onset = reward > 0 && (i == 0 || out.back().reward <= 0) && (k != k_prev || i == 0);
+    if (onset) keep = reward_rows;
+    if (keep > 0) {
+      reward = 1;
+      --keep;
+    }
+    out.push_back({t, q.x, q.y, q.theta, reward});
+  }
+  return out;
+}
+
+std::size_t off_grid_row(const std::vector<TrajectoryRow>& rows, double dt) {
+  for (std::size_t k = 1; k < rows.size(); ++k)
+    if (std::fabs((rows[k].t - rows[k - 1].t) - dt) > kGridTolerance * dt) return k;
+  return 0;
 }
 
 TraceResult run_trace(const model::Network& net, const std::vector<TrajectoryRow>& rows, const double* W0,

@@ -75,6 +75,17 @@ TrajectoryPath trajectory_path(const model::Params& p, const std::vector<Traject
 TraceResult run_trace(const model::Network& net, const std::vector<TrajectoryRow>& rows, const double* W0,
                       const TraceSpec& spec, TraceSink& sink);
 
+// The published stepper reads row n as iteration n (numerics.dt apart). off_grid_row: the first
+// row k whose interval from row k - 1 is not dt (to 1e-6 of dt), or 0 if every one is.
+// resample_rows: the rows it sees at step dt: the pose interpolant on the dt grid, each row's
+// reward; a goal visit keeps reward +1 until the stepper's own reset (its counter t_r is
+// accumulated by adding dt, so at some dt it passes reward.goal_duration one row late), as the
+// published loop keeps the robot at the goal until then; otherwise the stepper would see the
+// visit end before its reset and skip the reset.
+std::size_t off_grid_row(const std::vector<TrajectoryRow>& rows, double dt);
+std::vector<TrajectoryRow> resample_rows(const std::vector<TrajectoryRow>& rows, const HermitePath& path, double reward_duration,
+                                         double dt);
+
 // Initial weights drawn from a seed: U[0, 1) (row-major draw order), then the preset's
 // normalisation (l2_clip: unit L2 columns; l1_initial: columns divided by their sum).
 std::vector<double> random_weights(const model::Network& net, std::uint64_t seed);
