@@ -1,19 +1,34 @@
 #!/usr/bin/python3
 """h5_same.py A.h5 B.h5: exit 0 if every dataset holds the same values to the bit and every
 attribute but the run record (`manifest` or `run`: the command line, the wall time) and
-`git_revision` is the same."""
+`git_revision` is the same. Attributes are compared by value (the `experiment` attribute, a
+float before 0.5, is an integer now); the descriptive attributes that 0.5 added (DESCRIPTIVE,
+io/h5_describe.hpp) may be on one side only, so that a file of a release before them compares."""
 import sys
 
 import h5py
 import numpy as np
 
 
-def same(a, b, path=""):
-    ok = set(a.keys()) == set(b.keys()) and set(a.attrs.keys()) == set(b.attrs.keys())
+DESCRIPTIVE = {"description", "columns", "units", "rows", "codes", "cell_order", "row_order", "cell_x", "cell_y",
+               "n_place", "n_action"}
+
+
+def attrs_same(a, b, path):
+    ok = (set(a.attrs.keys()) ^ set(b.attrs.keys())) <= DESCRIPTIVE
     for k, v in a.attrs.items():
-        if k not in ("manifest", "run", "git_revision") and str(b.attrs.get(k)) != str(v):
+        if k in ("manifest", "run", "git_revision") or k not in b.attrs:
+            continue
+        w = b.attrs[k]
+        numeric = all(isinstance(x, (int, float, np.number)) for x in (v, w))
+        if not (v == w if numeric else str(v) == str(w)):
             print(f"attribute {path}@{k} differs")
             ok = False
+    return ok
+
+
+def same(a, b, path=""):
+    ok = set(a.keys()) == set(b.keys()) and attrs_same(a, b, path)
     for k in a:
         if k not in b:
             continue
@@ -26,6 +41,7 @@ def same(a, b, path=""):
             if not equal:
                 print(f"dataset {path}/{k} differs")
                 ok = False
+            ok = attrs_same(a[k], b[k], f"{path}/{k}") and ok
         else:
             ok = same(a[k], b[k], f"{path}/{k}") and ok
     return ok

@@ -12,6 +12,7 @@
 #include "common/errors.hpp"
 #include "common/number.hpp"
 #include "io/csv.hpp"
+#include "io/h5_describe.hpp"
 #include "io/hdf5.hpp"
 #include "io/manifest.hpp"
 #include "sim/trace.hpp"
@@ -346,6 +347,7 @@ int cmd_trace(int argc, char** argv) {
   const double simulated = rows.back().t - rows.front().t;
   const std::string manifest = trace_manifest({argc, argv, rc, seed, inputs, tokens, spec}, res, simulated, wall, sinks.files());
   if (hdf5) {
+    io::describe_trace_h5(*sinks.h5, rc.params, tokens);
     sinks.h5->attr("manifest", manifest);
     sinks.h5->attr("version", kVersion);
     sinks.h5->attr("git_revision", kGitRevision);

@@ -17,6 +17,7 @@
 
 #include "common/errors.hpp"
 #include "io/csv.hpp"
+#include "io/h5_describe.hpp"
 #include "io/hdf5.hpp"
 #include "io/integrity.hpp"
 #include "io/manifest.hpp"
@@ -249,7 +250,8 @@ class Recorder final : public sim::ExperimentObserver {
 // /t [T], /trial [T], /pose [T, 3] (x, y, theta), /reward [T], /action [T, 2] (angle,
 // magnitude), /rates [T, 100], /cells [100, 2] (field centres), /events/{trial,t,name}; the
 // run's description (JSON: command line, build, preset, seed, activity_dt, config) as the root
-// attribute "run", and version, git_revision, experiment and activity_dt.
+// attribute "run", and version, git_revision, experiment (an integer) and activity_dt; every
+// dataset's meaning, columns, units and codes (io/h5_describe.hpp).
 void Recorder::write_activity_h5() {
   io::H5File& f = activity_h5();
   f.write("trial", act_trial_.data(), act_trial_.size());
@@ -262,7 +264,8 @@ void Recorder::write_activity_h5() {
   f.attr("version", kVersion);
   f.attr("git_revision", kGitRevision);
   f.attr("/", "activity_dt", spec_.activity_dt);
-  f.attr("/", "experiment", double(experiment_));
+  f.attr_int("/", "experiment", experiment_);
+  io::describe_activity_h5(f);
   f.commit();
 }
 

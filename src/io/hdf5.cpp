@@ -200,15 +200,18 @@ struct H5File::Impl {
     return t;
   }
 
-  // A scalar attribute `name` of `type` on `object`, replacing one of that name.
+  // An attribute `name` of `type` on `object`, replacing one of that name: a scalar, or `n`
+  // values (n > 0: a 1-D array).
   void write_attr(const std::string& object, const std::string& name, hid_t file_type, hid_t mem_type,
-                  const void* value) {
+                  const void* value, std::size_t n = 0) {
     const std::string where = object + " @" + name;
     usable(where);
     Handle obj = own(H5Oopen(file.get(), object.c_str(), H5P_DEFAULT), H5Oclose, "H5Oopen", object);
     if (check(H5Aexists(obj.get(), name.c_str()), "H5Aexists", where) > 0)
       check(H5Adelete(obj.get(), name.c_str()), "H5Adelete", where);
-    Handle space = own(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate", where);
+    const hsize_t dims[1] = {hsize_t(n)};
+    Handle space = n ? own(H5Screate_simple(1, dims, nullptr), H5Sclose, "H5Screate_simple", where)
+                     : own(H5Screate(H5S_SCALAR), H5Sclose, "H5Screate", where);
     Handle a = own(H5Acreate2(obj.get(), name.c_str(), file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
                    "H5Acreate2", where);
     check(H5Awrite(a.get(), mem_type, value), "H5Awrite", where);
@@ -328,6 +331,31 @@ void H5File::attr(const std::string& object, const std::string& name, const std:
 void H5File::attr(const std::string& object, const std::string& name, double value) {
   const Lock lock;
   impl_->write_attr(object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &value);
+}
+
+void H5File::attr_int(const std::string& object, const std::string& name, std::int64_t value) {
+  const Lock lock;
+  impl_->write_attr(object, name, H5T_STD_I64LE, H5T_NATIVE_INT64, &value);
+}
+
+void H5File::attr_doubles(const std::string& object, const std::string& name, const std::vector<double>& values) {
+  const Lock lock;
+  if (values.empty()) throw Hdf5Error("HDF5 attribute '" + name + "' of '" + object + "' in '" + impl_->tmp + "': no values");
+  impl_->write_attr(object, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, values.data(), values.size());
+}
+
+void H5File::attr_strings(const std::string& object, const std::string& name, const std::vector<std::string>& values) {
+  const Lock lock;
+  Impl& m = *impl_;
+  std::vector<const char*> ptrs;
+  for (const std::string& v : values) {
+    if (v.find('\0') != std::string::npos)
+      throw Hdf5Error("HDF5 attribute '" + name + "' of '" + object + "' in '" + m.tmp + "' contains a NUL byte");
+    ptrs.push_back(v.c_str());
+  }
+  if (ptrs.empty()) throw Hdf5Error("HDF5 attribute '" + name + "' of '" + object + "' in '" + m.tmp + "': no values");
+  Handle type = m.utf8_string_type(object + " @" + name);
+  m.write_attr(object, name, type.get(), type.get(), ptrs.data(), ptrs.size());
 }
 
 void H5File::create_rows(const std::string& name, std::size_t cols) {

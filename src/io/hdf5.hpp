@@ -1,7 +1,7 @@
 // HDF5 output (the C API of libhdf5, serial): one file written as `path.tmp` and renamed to
 // `path` by commit(), like every other output (an uncommitted file is removed). Datasets of
 // doubles and 32-bit integers (1-D or 2-D row-major, chunked, shuffle + deflate level 4),
-// variable-length UTF-8 string datasets, string and double attributes, and growing datasets for
+// variable-length UTF-8 string datasets, string, string-list, double and integer attributes, and growing datasets for
 // recordings of unknown length. Every HDF5 call is checked; a failure throws Hdf5Error (an I/O
 // error: exit code 1) naming the HDF5 function, the file and the object, with HDF5's own message
 // (its error-stack printing is switched off). libhdf5 is not thread-safe: every call into it,
@@ -45,6 +45,10 @@ class H5File {
   void attr(const std::string& name, const std::string& value);
   void attr(const std::string& object, const std::string& name, const std::string& value);
   void attr(const std::string& object, const std::string& name, double value);
+  // A 64-bit integer (little-endian); 1-D arrays of doubles and of variable-length UTF-8 strings.
+  void attr_int(const std::string& object, const std::string& name, std::int64_t value);
+  void attr_doubles(const std::string& object, const std::string& name, const std::vector<double>& values);
+  void attr_strings(const std::string& object, const std::string& name, const std::vector<std::string>& values);
 
   // Growing double datasets: create_rows makes an empty [0] (cols == 0) or [0, cols] dataset
   // (unlimited rows; chunked and compressed like write()); append_rows adds n rows of `cols`
