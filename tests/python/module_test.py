@@ -266,8 +266,15 @@ class Env(unittest.TestCase):
         with self.assertRaises(ValueError):
             env.step(0.0)  # before reset
         obs, info = env.reset()
-        with self.assertRaisesRegex(ValueError, "not over"):
-            env.reset()
+        # Issue 26 changed this contract: reset() in the middle of a trial was refused ("not
+        # over"); Gymnasium's reset may come at any time (TimeLimit, evaluation), so it now
+        # abandons the trial at its decision point, recorded as timed out (tests/python/
+        # gymnasium_test.py checks the rest). Checked on a second env, so this one goes on as before.
+        with revreplay.MazeEnv(seed=1, body="kinematic", integrator="euler", overrides={"trial.timeout": 20}) as other:
+            other.reset()
+            _, again = other.reset()
+            self.assertEqual((again["trial"], again["abandoned_record"]["trial"]), (2, 1))
+            self.assertEqual(again["abandoned_record"]["timed_out"], 1)
         with self.assertRaises(ValueError):
             env.step(float("nan"))
         # A constant heading north (pi/2) from the first start (-0.7, 0): the robot goes up and

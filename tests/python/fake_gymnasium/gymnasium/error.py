@@ -1,0 +1,2 @@
+class Error(Exception):
+    """Gymnasium's base error."""
