@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
 # Installs what revreplay needs from Debian's archive (if missing), then configures and builds
 # it in ./build (Release, -O3, portable x86-64; the Python module in build/python). Safe to run again.
+# python3-venv, python3-pip, python3-setuptools and python3-wheel are what `pip install .` needs
+# offline (pyproject.toml; --no-build-isolation), python3-tqdm revreplay.run's progress bar.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 pkgs=(build-essential cmake pkg-config libsundials-dev libeigen3-dev libode-dev
       libboost-program-options-dev libssl-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev
       python3-matplotlib python3-scipy python3-numpy python3-pandas
-      python3-dev pybind11-dev python3-pybind11 libhdf5-dev python3-h5py ffmpeg python3-pil locales)
+      python3-dev pybind11-dev python3-pybind11 libhdf5-dev python3-h5py ffmpeg python3-pil locales
+      python3-tqdm python3-venv python3-pip python3-setuptools python3-wheel git)
 missing=()
 for p in "${pkgs[@]}"; do dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p"); done
 SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"

@@ -71,13 +71,17 @@ if(TARGET revreplay_python)
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/examples/replay_vs_no_replay.py --experiments 2 --trials 4 --out ${CMAKE_CURRENT_BINARY_DIR}/example_out)
   set_tests_properties(Python.ExampleRuns PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MPLBACKEND=Agg" TIMEOUT 600)
   # Issue 26: MazeEnv against the Gymnasium API's rules, without gymnasium and with a stand-in
-  # package; progress, provenance, recordings, self-describing outputs, pictures; the stubs.
+  # package; progress, provenance, recordings, self-describing outputs, pictures; the stubs;
+  # pip install and pip wheel offline in a venv.
   add_test(NAME Python.GymnasiumConformance COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/gymnasium_test.py)
   add_test(NAME Python.NotebookUse
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/notebook_test.py $<TARGET_FILE:revreplay> ${PROJECT_SOURCE_DIR})
   add_test(NAME Python.StubsMatchTheModule COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/stubs_test.py)
   set_tests_properties(Python.GymnasiumConformance Python.NotebookUse Python.StubsMatchTheModule PROPERTIES
                        ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MPLBACKEND=Agg" TIMEOUT 600)
+  add_test(NAME Python.PipInstallInAVenv
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/pip_install_test.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})
+  set_tests_properties(Python.PipInstallInAVenv PROPERTIES TIMEOUT 600)
 endif()
 
 # Every #include "room/..." in src/ and python/src/ is allowed by the table in
