@@ -68,7 +68,7 @@ if(TARGET revreplay_python)
   set_tests_properties(Python.ArgumentsAsStrictAsTheCli Python.LocaleIndependence Python.ResultsOneDefinition PROPERTIES
                        ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python" TIMEOUT 600)
   add_test(NAME Python.ExampleRuns
-           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/examples/replay_vs_no_replay.py --experiments 2 --trials 4 --out ${CMAKE_CURRENT_BINARY_DIR}/example_out)
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/examples/replay_vs_no_replay.py --experiments 8 --trials 20 --best-case --out ${CMAKE_CURRENT_BINARY_DIR}/example_out)
   set_tests_properties(Python.ExampleRuns PROPERTIES ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MPLBACKEND=Agg" TIMEOUT 600)
   # Issue 26: MazeEnv against the Gymnasium API's rules, without gymnasium and with a stand-in
   # package; progress, provenance, recordings, self-describing outputs, pictures; the stubs;

@@ -282,7 +282,8 @@ class Pictures(unittest.TestCase):
                 revreplay.animate(a, trial=3, out=d + "/x.png", at=0)
             ax = revreplay.plot.learning_curves({"one": df, "two": df})
             self.assertEqual(ax.get_ylim()[0], 0)
-            self.assertGreaterEqual(ax.get_ylim()[1], df.attrs["config"]["trial.timeout"])
+            self.assertLessEqual(ax.get_ylim()[1], 1.05 * df.attrs["config"]["trial.timeout"])
+            self.assertGreaterEqual(ax.get_ylim()[1], df.time_to_goal_s.groupby(df.trial).quantile(0.75).max())
             self.assertEqual(ax.get_xlabel(), "trial")
             ax.figure.savefig(d + "/c.png")
 
