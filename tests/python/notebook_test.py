@@ -280,6 +280,11 @@ class Pictures(unittest.TestCase):
                 self.assertGreater(os.path.getsize(os.path.join(d, name)), 1000)
             with self.assertRaisesRegex(ValueError, "trial 3"):
                 revreplay.animate(a, trial=3, out=d + "/x.png", at=0)
+            cli("run", "--out", d + "/r", "--quiet", "--experiments", "2", "--trials", "2", "--record-activity", *FAST_CLI)
+            revreplay.animate((d + "/r", 1), trial=2, out=d + "/dir.png", at=1.0)  # a run directory, experiment 1
+            self.assertGreater(os.path.getsize(d + "/dir.png"), 1000)
+            with self.assertRaisesRegex(ValueError, "no trial 3 of experiment 1"):  # bad input: a ValueError here too
+                revreplay.animate((d + "/r", 1), trial=3, out=d + "/x.png", at=0)
             ax = revreplay.plot.learning_curves({"one": df, "two": df})
             self.assertEqual(ax.get_ylim()[0], 0)
             self.assertLessEqual(ax.get_ylim()[1], 1.05 * df.attrs["config"]["trial.timeout"])

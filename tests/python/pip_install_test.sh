@@ -12,7 +12,11 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 unset PYTHONPATH
 export REVREPLAY_BUILD_DIR=$build PIP_NO_INDEX=1 PIP_DISABLE_PIP_VERSION_CHECK=1 PIP_NO_CACHE_DIR=1
-before=$(git -C "$src" status --porcelain --ignored=no 2>/dev/null || true)
+# The source tree's state: changed files and untracked or ignored paths too (what pip could leave:
+# egg-info, build/, dist/ are ignored); not __pycache__, which other tests running at the same
+# time (ctest -j) may write there.
+tree_state() { git -C "$src" status --porcelain --ignored 2>/dev/null | grep -v '__pycache__/$' || true; }
+before=$(tree_state)
 
 /usr/bin/python3 -m venv --system-site-packages "$work/venv"
 "$work/venv/bin/pip" install --quiet --no-build-isolation --no-index "$src"
@@ -37,7 +41,7 @@ print("installed revreplay", revreplay.__version__, "in", where)
 "$work/venv2/bin/pip" install --quiet --no-index "$wheel"
 (cd "$work" && "$work/venv2/bin/python" -c "$check")
 
-after=$(git -C "$src" status --porcelain --ignored=no 2>/dev/null || true)
+after=$(tree_state)
 if [ "$before" != "$after" ]; then
   echo "FAIL: pip changed the source tree:"; diff <(echo "$before") <(echo "$after") || true; exit 1
 fi
