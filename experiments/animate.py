@@ -53,8 +53,21 @@ import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "python"))
 # The drawing is revreplay.animation (pure Python: numpy, matplotlib); this file is its command line.
-from revreplay.animation import (PROG, BadInput, Trial, animate, frame_png, load_experiment, raster,  # noqa: E402
-                                 read_config, trial_goal)
+from revreplay import results  # noqa: E402  (pure Python: reading the run's trials)
+from revreplay.animation import PROG, BadInput, Trial, animate, frame_png, load_experiment, raster, read_config  # noqa: E402
+
+
+def trial_goal(run, k, n):
+    """{"goal_x", "goal_y"}: where trial n of experiment k had its goal, from DIR/trials.csv (the
+    task's own record of it: no task rule is re-derived here)."""
+    path = os.path.join(run, "trials.csv")
+    if not os.path.isfile(path):
+        raise BadInput("%s is missing (is '%s' a finished revreplay run directory?)" % (path, run))
+    try:
+        x, y = results.trial_goal(run, k, n)
+    except (LookupError, ValueError) as e:  # no goal columns, no such trial, an unreadable file
+        raise BadInput(str(e).strip("'\""))
+    return {"goal_x": x, "goal_y": y}
 
 
 class ArgParser(argparse.ArgumentParser):

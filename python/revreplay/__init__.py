@@ -349,7 +349,11 @@ def animate(activity, trial: int = 1, out: str | None = None, at: float | None =
     if isinstance(activity, (str, tuple)) or hasattr(activity, "__fspath__"):
         run_dir, k = activity if isinstance(activity, tuple) else (activity, 0)
         d = animation.load_experiment(str(run_dir), int(k))
-        cfg = dict(animation.read_config(str(run_dir)), **animation.trial_goal(str(run_dir), int(k), trial))
+        try:  # the trial's goal: trials.csv, the task's own record
+            goal = results.trial_goal(str(run_dir), int(k), trial)
+        except (OSError, LookupError, ValueError) as e:  # no trials.csv, no such trial, no goal columns
+            raise ValueError("animate(): %s" % (e.args[0] if isinstance(e, KeyError) and e.args else e)) from None
+        cfg = dict(animation.read_config(str(run_dir)), goal_x=goal[0], goal_y=goal[1])
     else:
         if not isinstance(activity, dict) or "rates" not in activity:
             raise TypeError("animate(): activity must be a run's activity dict (df.attrs['activity'][k]) or a run "

@@ -14,8 +14,6 @@ import sys
 
 import numpy as np
 
-from . import results
-
 PROG = "animate.py"
 REPLAY_COLOUR = "#ff00ff"   # the replay mark: border and label, nowhere else
 REWARD_COLOUR = "#0a6cff"
@@ -73,19 +71,6 @@ def read_config(run):
         "rate_max": num("place.rate_max", required=False),
         "spacing": num("place.grid_spacing", required=False),
     }
-
-
-def trial_goal(run, k, n):
-    """{"goal_x", "goal_y"}: where trial n of experiment k had its goal, from DIR/trials.csv (the
-    task's own record of it: no task rule is re-derived here)."""
-    path = os.path.join(run, "trials.csv")
-    if not os.path.isfile(path):
-        raise BadInput("%s is missing (is '%s' a finished revreplay run directory?)" % (path, run))
-    try:
-        x, y = results.trial_goal(run, k, n)
-    except (LookupError, ValueError) as e:  # no goal columns, no such trial, an unreadable file
-        raise BadInput(str(e).strip("'\""))
-    return {"goal_x": x, "goal_y": y}
 
 
 def csv_numeric(path, frame, columns):
