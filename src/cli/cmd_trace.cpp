@@ -13,6 +13,7 @@
 #include "common/errors.hpp"
 #include "common/number.hpp"
 #include "io/csv.hpp"
+#include "io/h5_describe.hpp"
 #include "io/hdf5.hpp"
 #include "io/manifest.hpp"
 #include "sim/trace.hpp"
@@ -380,6 +381,7 @@ int cmd_trace(int argc, char** argv) {
   if (vm.count("bag")) files.push_back("trajectory.csv");
   const std::string manifest = trace_manifest({argc, argv, rc, seed, inputs, tokens, spec}, res, simulated, wall, files);
   if (hdf5) {
+    io::describe_trace_h5(*sinks.h5, rc.params, tokens);
     sinks.h5->attr("manifest", manifest);
     sinks.h5->attr("version", kVersion);
     sinks.h5->attr("git_revision", kGitRevision);
