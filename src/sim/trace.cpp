@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <limits>
 
 #include "body/registry.hpp"
@@ -28,6 +29,14 @@ constexpr std::size_t kStopPollRows = 1024;  // published rows between two polls
 double eps_of(double t) { return 1e-9 * std::max(1.0, std::fabs(t)); }
 
 double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+// CPU seconds of the calling thread: on a loaded machine the wall clock counts the other
+// processes too.
+double cpu_now() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 // Snapshot bookkeeping shared by both paths: snapshot k is taken at the last sample <= its time.
 struct Snapshots {
@@ -114,7 +123,7 @@ TraceResult run_published(const model::Network& net, const std::vector<Trajector
   const double t0 = rows.front().t;
   long k = 0;  // next sample index: s_k = t0 + k sample_dt
   int prev_reward = 0;
-  double clock = now();
+  double clock = now(), cpu_clock = cpu_now();
   bool clock_reward = false;
   for (std::size_t n = 0; n < rows.size(); ++n) {
     if ((n & (kStopPollRows - 1)) == 0 && stop_requested(spec.stop)) {
@@ -124,9 +133,11 @@ TraceResult run_published(const model::Network& net, const std::vector<Trajector
     const TrajectoryRow& r = rows[n];
     const bool reward_row = r.reward != 0 || eng.phase() == Phase::goal;
     if (reward_row != clock_reward) {
-      const double c = now();
+      const double c = now(), u = cpu_now();
       (clock_reward ? res.reward_wall : res.explore_wall) += c - clock;
+      (clock_reward ? res.reward_cpu : res.explore_cpu) += u - cpu_clock;
       clock = c;
+      cpu_clock = u;
       clock_reward = reward_row;
     }
     const long periods = eng.protocol().periods();
@@ -154,6 +165,7 @@ TraceResult run_published(const model::Network& net, const std::vector<Trajector
     }
   }
   (clock_reward ? res.reward_wall : res.explore_wall) += now() - clock;
+  (clock_reward ? res.reward_cpu : res.explore_cpu) += cpu_now() - cpu_clock;
   drv.finish(res);
   res.stats.steps = long(rows.size());
   res.stats.rhs_evals = long(rows.size());
@@ -205,9 +217,16 @@ TraceResult run_continuous(const model::Network& net, const std::vector<Trajecto
     const double target = std::min({t_sample <= t_end + eps_of(t_end) ? t_sample : kInf, t_change, t_dec, t_end});
     const double horizon = std::min({t_change, t_dec, t_end});
     const Phase before = eng.phase();
-    const double c0 = now();
+    const double c0 = now(), u0 = cpu_now();
+    const integrate::Stats s0 = eng.stats();
     const ContinuousEngine::Stop stop = eng.advance(target, horizon);
     (before == Phase::explore ? res.explore_wall : res.reward_wall) += now() - c0;
+    (before == Phase::explore ? res.explore_cpu : res.reward_cpu) += cpu_now() - u0;
+    if (before != Phase::explore) {
+      const integrate::Stats s1 = eng.stats();
+      res.reward_steps += s1.steps - s0.steps;
+      res.reward_resets += s1.resets - s0.resets;
+    }
     const double dt_adv = eng.t() - t;
     (before == Phase::explore ? res.explore_seconds : res.reward_seconds) += dt_adv;
     if (before == Phase::explore) explore_clock += dt_adv;

@@ -61,6 +61,10 @@ struct TraceResult {
   double reward_seconds = 0;
   double explore_wall = 0;     // wall-clock seconds spent on each
   double reward_wall = 0;
+  double explore_cpu = 0;      // CPU seconds of the tracing thread spent on each
+  double reward_cpu = 0;
+  long reward_steps = 0;       // continuous engines: integrator steps in reward periods (and walls)
+  long reward_resets = 0;      // continuous engines: integrator restarts in reward periods (and walls)
   long pose_jumps = 0;         // continuous engines: pose jumps (restarts) in the trajectory
   bool interrupted = false;    // spec.stop was set: the trace is incomplete
 };

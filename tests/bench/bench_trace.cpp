@@ -60,8 +60,8 @@ void run(benchmark::State& state, const std::vector<std::string>& overrides,
   NullSink sink;
   sim::TraceSpec spec;
   spec.sample_dt = 1000.0;  // measure the integration, not the recording
-  double ew = 0, rw = 0, es = 0, rs = 0;
-  long steps = 0, restarts = 0;
+  double ew = 0, rw = 0, es = 0, rs = 0, ec = 0, rc = 0;
+  long steps = 0, restarts = 0, rsteps = 0, rresets = 0, visits = 0;
   double state_size = 0;
   for (auto _ : state) {
     const sim::TraceResult r = sim::run_trace(net, path(), W0.data(), spec, sink);
@@ -69,6 +69,11 @@ void run(benchmark::State& state, const std::vector<std::string>& overrides,
     rw += r.reward_wall;
     es += r.explore_seconds;
     rs += r.reward_seconds;
+    ec += r.explore_cpu;
+    rc += r.reward_cpu;
+    rsteps += r.reward_steps;
+    rresets += r.reward_resets;
+    for (std::size_t k = 1; k < path().size(); ++k) visits += path()[k].reward > 0 && path()[k - 1].reward <= 0;
     steps += r.stats.steps;
     restarts += r.stats.resets;
     state_size = r.stats.seconds > 0 ? r.stats.state_seconds / r.stats.seconds : double(net.size());
@@ -80,6 +85,16 @@ void run(benchmark::State& state, const std::vector<std::string>& overrides,
   state.counters["steps_per_sim_s"] = double(steps) / (es + rs);
   state.counters["restarts_per_sim_s"] = double(restarts) / (es + rs);
   state.counters["mean_state"] = state_size;
+  // CPU time of the tracing thread (the machine may be shared) and the per-visit budget: steps
+  // in reward periods (wall manoeuvres included) and restarts per goal visit, cost per step.
+  state.counters["cpu_x_realtime"] = (es + rs) / (ec + rc);
+  state.counters["cpu_x_explore"] = es / ec;
+  state.counters["cpu_x_reward"] = rs / rc;
+  if (visits > 0) {
+    state.counters["reward_steps_per_visit"] = double(rsteps) / double(visits);
+    state.counters["reward_restarts_per_visit"] = double(rresets) / double(visits);
+  }
+  if (steps > 0) state.counters["cpu_us_per_step"] = 1e6 * (ec + rc) / double(steps);
 }
 
 }  // namespace
