@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <new>
 
 namespace revreplay::integrate {
@@ -17,10 +18,117 @@ struct Content {
 };
 
 inline Content* C(N_Vector v) { return static_cast<Content*>(v->content); }
-inline sunrealtype* D(N_Vector v) { return C(v)->data; }
+
+// CVODE's predictor (cvPredict): for k = 1..q, for j = q..k: z[j-1] += z[j], on the Nordsieck
+// array z[0..q]. Per element, the same additions in the same order, with the q + 1 values in
+// registers instead of q(q+1)/2 passes over memory.
+template <int Q>
+[[gnu::always_inline]] inline void pascal(sunrealtype* const* z, sunindextype n) {
+  typedef sunrealtype v4 __attribute__((vector_size(4 * sizeof(sunrealtype)), aligned(sizeof(sunrealtype))));
+  sunrealtype* p[Q + 1];
+#pragma GCC unroll 13
+  for (int j = 0; j <= Q; ++j) p[j] = z[j];
+  sunindextype i = 0;
+  for (; i + 4 <= n; i += 4) {
+    v4 v[Q + 1];
+#pragma GCC unroll 13
+    for (int j = 0; j <= Q; ++j) v[j] = *reinterpret_cast<const v4*>(p[j] + i);
+#pragma GCC unroll 13
+    for (int k = 1; k <= Q; ++k)
+#pragma GCC unroll 13
+      for (int j = Q; j >= k; --j) v[j - 1] += v[j];
+#pragma GCC unroll 13
+    for (int j = 0; j < Q; ++j) *reinterpret_cast<v4*>(p[j] + i) = v[j];
+  }
+  for (; i < n; ++i) {
+    sunrealtype v[Q + 1];
+    for (int j = 0; j <= Q; ++j) v[j] = p[j][i];
+    for (int k = 1; k <= Q; ++k)
+      for (int j = Q; j >= k; --j) v[j - 1] += v[j];
+    for (int j = 0; j < Q; ++j) p[j][i] = v[j];
+  }
+}
+
+// pascal<q>, compiled for each target of REVREPLAY_HOT. False if q is not 2..12.
+REVREPLAY_HOT bool predict(int q, sunrealtype* const* z, sunindextype n) {
+  switch (q) {
+    case 2: pascal<2>(z, n); return true;
+    case 3: pascal<3>(z, n); return true;
+    case 4: pascal<4>(z, n); return true;
+    case 5: pascal<5>(z, n); return true;
+    case 6: pascal<6>(z, n); return true;
+    case 7: pascal<7>(z, n); return true;
+    case 8: pascal<8>(z, n); return true;
+    case 9: pascal<9>(z, n); return true;
+    case 10: pascal<10>(z, n); return true;
+    case 11: pascal<11>(z, n); return true;
+    case 12: pascal<12>(z, n); return true;
+    default: return false;
+  }
+}
+
+// If the deferred sums from k0 on start with a predictor (above, q >= 2), its order q; else 0.
+// z receives z[0..q].
+int predictor_at(const SharedLength* s, int k0, sunrealtype** z) {
+  const SharedLength::Pending* P = s->pending + k0;
+  const int m = s->n_pending - k0;
+  // The first row: (z[q-1], z[q]), (z[q-2], z[q-1]), ..., (z[0], z[1]).
+  int q = 1;
+  while (q < m && q < 12 && P[q].y == P[q - 1].x && P[q].x != P[q - 1].y) ++q;
+  if (q < 2 || q * (q + 1) / 2 > m) return 0;
+  z[q] = const_cast<sunrealtype*>(P[0].y);
+  for (int j = 0; j < q; ++j) z[q - 1 - j] = P[j].x;
+  int op = 0;
+  for (int k = 1; k <= q; ++k)
+    for (int j = q; j >= k; --j, ++op)
+      if (P[op].x != z[j - 1] || P[op].y != z[j] || P[op].b != 1.0 || P[op].n != P[0].n) return 0;
+  return q;
+}
+
+// The deferred sums (SharedLength::pending), in order: predictors by pascal(), the rest one by
+// one. Element i of every vector sees the same operations in the same order as one call after
+// another would apply them, so the values are identical.
+REVREPLAY_HOT void run_pending(SharedLength* s) {
+  int k0 = 0;
+  sunrealtype* z[13];
+  while (k0 < s->n_pending) {
+    const sunindextype n = s->pending[k0].n;
+    const int q = predictor_at(s, k0, z);
+    if (predict(q, z, n)) {
+      k0 += q * (q + 1) / 2;
+      continue;
+    }
+    sunrealtype* xd = s->pending[k0].x;
+    const sunrealtype* yd = s->pending[k0].y;
+    const sunrealtype b = s->pending[k0].b;
+#pragma omp simd
+    for (sunindextype i = 0; i < n; ++i) xd[i] += b * yd[i];
+    ++k0;
+  }
+  s->n_pending = 0;
+}
+
+inline void settle(SharedLength* s) {
+  if (s->n_pending != 0) run_pending(s);
+}
+
+// The data of v, with every deferred sum of its family done: every operation but the deferring
+// linear_sum reaches the data through here.
+inline sunrealtype* D(N_Vector v) {
+  settle(C(v)->shared);
+  return C(v)->data;
+}
 inline sunindextype N(N_Vector v) { return C(v)->shared->n; }
 
 REVREPLAY_HOT void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z) {
+  // x += (+-1) y in place, within one family: deferred (b = +-1 makes b y exact, so the sum is
+  // the same whether or not the compiler fuses the multiply-add).
+  if (a == 1.0 && z == x && (b == 1.0 || b == -1.0) && C(x)->shared == C(y)->shared) {
+    SharedLength* s = C(x)->shared;
+    if (s->n_pending == SharedLength::kMaxPending) run_pending(s);
+    s->pending[s->n_pending++] = {C(x)->data, C(y)->data, b, s->n};
+    return;
+  }
   const sunrealtype* xd = D(x);
   const sunrealtype* yd = D(y);
   sunrealtype* zd = D(z);
@@ -297,6 +405,7 @@ N_Vector_ID get_id(N_Vector) { return SUNDIALS_NVEC_CUSTOM; }
 void destroy(N_Vector v) {
   if (!v) return;
   if (Content* c = C(v)) {
+    settle(c->shared);
     if (c->own) delete[] c->data;
     delete c;
   }
@@ -339,6 +448,7 @@ void space(N_Vector v, sunindextype* lrw, sunindextype* liw) {
 
 sunrealtype* get_array(N_Vector v) { return D(v); }
 void set_array(sunrealtype* d, N_Vector v) {
+  settle(C(v)->shared);
   if (C(v)->own) delete[] C(v)->data;
   C(v)->data = d;
   C(v)->own = false;

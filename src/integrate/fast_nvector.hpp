@@ -20,6 +20,20 @@ namespace revreplay::integrate {
 struct SharedLength {
   sunindextype n = 0;    // current length
   sunindextype cap = 0;  // allocated length of every vector
+  // Deferred in-place sums x += b y (b = +-1) of this family (fast_nvector.cpp: CVODE's predictor
+  // and its restore after a failed step are q(q+1)/2 of them in a row; run together, block by
+  // block, they make one pass over the Nordsieck array instead of q(q+1)/2). Any other access to
+  // a vector of the family runs them first, in order, so every value is the one the sums in
+  // turn would give.
+  struct Pending {
+    sunrealtype* x;
+    const sunrealtype* y;
+    sunrealtype b;
+    sunindextype n;
+  };
+  static constexpr int kMaxPending = 96;
+  int n_pending = 0;
+  Pending pending[kMaxPending];
 };
 
 // A new vector of `shared->cap` values (zeroed) whose length is shared->n. `shared` must outlive
