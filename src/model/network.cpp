@@ -133,7 +133,23 @@ void Network::action_replay(const double* W, const double* T, const double* x, W
 void Network::action_mean_cols(const double* x, const Workspace& ws, double* ytilde) const {
   double acc[kAction] = {};
   const bool clip = p_.weight_norm == WeightNorm::l2_clip;
-  for (int a = 0; a < ws.n_active; ++a) {
+  // Four columns per pass over acc (the passes are store-bound); each element still adds the
+  // columns one at a time in their order, so the sums are the same.
+  int a = 0;
+  for (; a + 4 <= ws.n_active; a += 4) {
+    const double x0 = x[ws.active[a]], x1 = x[ws.active[a + 1]], x2 = x[ws.active[a + 2]], x3 = x[ws.active[a + 3]];
+    const double *w0 = ws.wcol[a], *w1 = ws.wcol[a + 1], *w2 = ws.wcol[a + 2], *w3 = ws.wcol[a + 3];
+    if (clip) {
+#pragma omp simd
+      for (int i = 0; i < kAction; ++i)
+        acc[i] = (((acc[i] + std::max(w0[i], 0.0) * x0) + std::max(w1[i], 0.0) * x1) + std::max(w2[i], 0.0) * x2) +
+                 std::max(w3[i], 0.0) * x3;
+    } else {
+#pragma omp simd
+      for (int i = 0; i < kAction; ++i) acc[i] = (((acc[i] + w0[i] * x0) + w1[i] * x1) + w2[i] * x2) + w3[i] * x3;
+    }
+  }
+  for (; a < ws.n_active; ++a) {
     const double xj = x[ws.active[a]];
     const double* w = ws.wcol[a];
     if (clip) {
@@ -152,7 +168,22 @@ void Network::action_mean_cols(const double* x, const Workspace& ws, double* yti
 void Network::action_replay_cols(const double* T, const double* x, const Workspace& ws, double* yrep) const {
   double acc[kAction] = {};
   const bool clip = p_.weight_norm == WeightNorm::l2_clip;
-  for (int a = 0; a < ws.n_active; ++a) {
+  int a = 0;  // two columns per pass, in order (as action_mean_cols)
+  for (; a + 2 <= ws.n_active; a += 2) {
+    const int j0 = ws.active[a], j1 = ws.active[a + 1];
+    const double x0 = x[j0], x1 = x[j1];
+    const double *w0 = ws.wcol[a], *w1 = ws.wcol[a + 1];
+    const double *t0 = T + std::size_t(j0) * kAction, *t1 = T + std::size_t(j1) * kAction;
+    if (clip) {
+#pragma omp simd
+      for (int i = 0; i < kAction; ++i)
+        acc[i] = (acc[i] + (std::max(w0[i], 0.0) + t0[i]) * x0) + (std::max(w1[i], 0.0) + t1[i]) * x1;
+    } else {
+#pragma omp simd
+      for (int i = 0; i < kAction; ++i) acc[i] = (acc[i] + (w0[i] + t0[i]) * x0) + (w1[i] + t1[i]) * x1;
+    }
+  }
+  for (; a < ws.n_active; ++a) {
     const int j = ws.active[a];
     const double xj = x[j];
     const double* w = ws.wcol[a];
