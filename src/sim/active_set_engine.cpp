@@ -72,6 +72,11 @@ class ActiveSetEngine final : public ContinuousEngine {
   // side when its push turns positive.
   const bool use_clips_;
   std::vector<unsigned char> clipped_;
+  std::vector<double> held_;  // clipped_ as 0.0 / 1.0, for the vectorised clip witness
+  void set_clipped(int n, bool v) {
+    clipped_[std::size_t(n)] = v;
+    held_[std::size_t(n)] = v ? 1.0 : 0.0;
+  }
   std::unique_ptr<ActiveSystem> active_sys_;
   std::unique_ptr<integrate::Integrator> active_;
   int n_slots_ = 0;
@@ -119,6 +124,7 @@ class ActiveSetEngine::ActiveSystem final : public integrate::System {
 ActiveSetEngine::ActiveSetEngine(const model::Network& net, const double* W0, const PoseSource& poses)
     : ContinuousEngine(net, W0, poses), use_clips_(p_.weight_norm == model::WeightNorm::l2_clip) {
   clipped_.assign(kSyn, 0);
+  held_.assign(kSyn, 0.0);
   slot_of_.fill(-1);
   cols_.n = 0;
   cols_.cell = slot_cell_.data();
@@ -194,11 +200,11 @@ double ActiveSetEngine::column_witness(const double* y, int s) const {
   const int j = slot_cell_[std::size_t(s)];
   const double* w = y + cols_.W + std::size_t(s) * kAction;
   const double* e = y + cols_.e + std::size_t(s) * kAction;
-  const unsigned char* held = clipped_.data() + std::size_t(j) * kAction;
+  const double* held = held_.data() + std::size_t(j) * kAction;
   const double k = p_.eta / (p_.sigma * p_.sigma) * drive_.reward;
   double m = 1e300;
 #pragma omp simd reduction(min : m)
-  for (int i = 0; i < kAction; ++i) m = std::min(m, (held[i] && k * e[i] <= 0.0) ? 1e300 : w[i]);
+  for (int i = 0; i < kAction; ++i) m = std::min(m, (held[i] != 0.0 && k * e[i] <= 0.0) ? 1e300 : w[i]);
   return m + kWitnessOffset;
 }
 
@@ -269,7 +275,7 @@ void ActiveSetEngine::update_caps() {
       double& w = y_[std::size_t(L.W + n)];
       if (w < 0.0) w = 0.0;
       // A weight at 0 is held unless pushed up (a zero push holds it: nothing moves it then).
-      clipped_[std::size_t(n)] = mv && w <= 0.0 && weight_push(n) <= 0.0;
+      set_clipped(n, mv && w <= 0.0 && weight_push(n) <= 0.0);
     }
   }
 }
@@ -476,7 +482,7 @@ void ActiveSetEngine::process_roots() {
         const int n = j * kAction + i;
         if (y_[std::size_t(L.W + n)] <= 1e-9 && weight_push(n) < 0.0 && !clipped_[std::size_t(n)]) {
           ++astats_.clip_events;
-          clipped_[std::size_t(n)] = 1;
+          set_clipped(n, true);
           y_[std::size_t(L.W + n)] = 0.0;
         }
       }
