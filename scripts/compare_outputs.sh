@@ -22,7 +22,7 @@ run() {
   local name=$1; shift
   rm -rf "$work/new/$name" "$work/ref/$name"
   "$new" "$@" --out "$work/new/$name" >"$work/$name.new.log" 2>&1; local a=$?
-  REVREPLAY_DATA=${refdata:-$REVREPLAY_DATA} "$ref" "$@" --out "$work/ref/$name" >"$work/$name.ref.log" 2>&1; local b=$?
+  REVREPLAY_DATA=${refdata:-${REVREPLAY_DATA:-}} "$ref" "$@" --out "$work/ref/$name" >"$work/$name.ref.log" 2>&1; local b=$?
   n=$((n + 1))
   if [ $a != $b ]; then echo "DIFF $name: exit $a (new) vs $b (ref)"; fail=1; return; fi
   local files f bad=0
