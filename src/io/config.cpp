@@ -48,6 +48,11 @@ std::vector<Line> scan(const std::string& text, const std::string& where) {
       if (trim(inner) != inner || inner.find_first_of(" \t") != std::string::npos)
         throw InputError(where + ":" + std::to_string(n) + ": section header '" + shown(trim(raw)) +
                          "' has spaces in its name; write [" + shown(trim(inner)) + "]");
+      // (Boost adds no dot after a name that ends in one, so '[condition.]' would read its keys
+      // as another section's: a name part may not be empty.)
+      if (inner.front() == '.' || inner.back() == '.' || inner.find("..") != std::string::npos)
+        throw InputError(where + ":" + std::to_string(n) + ": section header '" + shown(trim(raw)) +
+                         "' has an empty name part (write e.g. [condition.NAME])");
       section = inner + ".";
       continue;
     }

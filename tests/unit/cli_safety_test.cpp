@@ -166,6 +166,13 @@ TEST(Own, EverySweepPathStaysInsideOut) {
   write_file(tmp.str("dup.ini"), "[sweep]\nexperiments = 1\ntrials = 1\n[condition.x/y]\nlearn.eta = 0.5\n"
                                  "[condition.x_y]\nlearn.eta = 0.25\n");
   expect_refused("sweep --quiet --config " + tmp.str("dup.ini") + " --out " + tmp.str("o2"), 2, "appears twice", tmp.str("o2"));
+  // A condition without a name: '[condition.]' (Boost read its keys as a condition 'learn' with a
+  // key 'eta', reported at line 0), or an empty part anywhere in a section's name.
+  for (const std::string header : {"[condition.]", "[.condition]", "[condition..x]"}) {
+    write_file(tmp.str("empty.ini"), "[sweep]\nexperiments = 1\ntrials = 1\n" + header + "\nlearn.eta = 0.5\n");
+    expect_refused("sweep --quiet --config " + tmp.str("empty.ini") + " --out " + tmp.str("o3"), 2,
+                   "empty.ini:4: section header '" + header + "' has an empty name part", tmp.str("o3"));
+  }
 }
 
 TEST(Own, ResumeContinuesOnlyAnOutputOfTheSameCommand) {
