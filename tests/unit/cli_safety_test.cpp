@@ -29,6 +29,7 @@
 #include <thread>
 
 #include "common/reduce.hpp"
+#include "io/csv.hpp"
 #include "io/manifest.hpp"
 #include "test_support.hpp"
 
@@ -589,25 +590,15 @@ TEST(Edges, OddFilesGetMessagesThatSayWhatIsWrong) {
 
 namespace {
 
-// A 72 x 100 weights CSV (rows: action cells, columns: place cells) and back.
-std::vector<std::vector<double>> read_weights_csv(const std::string& path) {
-  std::vector<std::vector<double>> rows;
-  std::istringstream in(slurp(path));
-  for (std::string line; std::getline(in, line);) {
-    std::vector<double> r;
-    std::istringstream ls(line);
-    for (std::string f; std::getline(ls, f, ',');) r.push_back(std::strtod(f.c_str(), nullptr));
-    rows.push_back(r);
-  }
-  return rows;
-}
+// Weights as io::read_weights returns them: column-major, place cell j's 72 weights contiguous.
+double w_at(const std::vector<double>& W, std::size_t i, std::size_t j) { return W.at(j * 72 + i); }
 
-double column_norm(const std::vector<std::vector<double>>& W, std::size_t j) {  // scaled: no overflow here either
+double column_norm(const std::vector<double>& W, std::size_t j) {  // scaled: no overflow here either
   double m = 0;
-  for (const auto& r : W) m = std::max(m, std::fabs(r.at(j)));
+  for (std::size_t i = 0; i < 72; ++i) m = std::max(m, std::fabs(w_at(W, i, j)));
   if (!(m > 0)) return 0;
   double s = 0;
-  for (const auto& r : W) s += (r[j] / m) * (r[j] / m);
+  for (std::size_t i = 0; i < 72; ++i) s += (w_at(W, i, j) / m) * (w_at(W, i, j) / m);
   return m * std::sqrt(s);
 }
 
@@ -647,7 +638,7 @@ TEST(Edges, WeightNormsNeitherOverflowNorUnderflow) {
     csv += "\n";
   }
   write_file(tmp.str("w.csv"), csv);
-  const auto W0 = read_weights_csv(tmp.str("w.csv"));
+  const std::vector<double> W0 = io::read_weights(tmp.str("w.csv"));
   for (const std::string integ : {"euler", "cvode"}) {
     const std::string out = tmp.str("t_" + integ);
     std::string err;
@@ -656,14 +647,15 @@ TEST(Edges, WeightNormsNeitherOverflowNorUnderflow) {
                             &err),
               0)
         << err;
-    const auto W = read_weights_csv(out + "/weights_final.csv");
-    ASSERT_EQ(W.size(), 72u);
+    const std::vector<double> W = io::read_weights(out + "/weights_final.csv");
+    ASSERT_EQ(W.size(), 72u * 100u);
     int normalised = 0, huge_normalised = 0;
     for (std::size_t j = 0; j < 100; ++j) {
-      for (const auto& r : W) ASSERT_TRUE(std::isfinite(r.at(j)) && r[j] >= 0) << integ << " column " << j;
+      for (std::size_t i = 0; i < 72; ++i)
+        ASSERT_TRUE(std::isfinite(w_at(W, i, j)) && w_at(W, i, j) >= 0) << integ << " column " << j;
       const double n = column_norm(W, j);
       bool same = true;
-      for (std::size_t i = 0; i < 72; ++i) same = same && W[i][j] == W0[i][j];
+      for (std::size_t i = 0; i < 72; ++i) same = same && w_at(W, i, j) == w_at(W0, i, j);
       if (integ == "euler" && same) continue;  // a column the published loop never updated
       EXPECT_NEAR(n, 1.0, 1e-6) << integ << " column " << j;
       ++normalised;
@@ -672,9 +664,9 @@ TEST(Edges, WeightNormsNeitherOverflowNorUnderflow) {
     EXPECT_GT(huge_normalised, 10) << integ;
     if (integ == "cvode") {
       EXPECT_EQ(normalised, 100);
-      EXPECT_NEAR(W[3][0], 1.0, 1e-6);                           // the single 1e308 entry
-      EXPECT_NEAR(W[10][1], 1.0 / std::sqrt(72.0), 1e-6);         // 1e-200 everywhere
-      EXPECT_NEAR(W[1][2] / W[0][2], 2.0, 1e-6);                  // 1e200 x (1, 2, 3): proportions kept
+      EXPECT_NEAR(w_at(W, 3, 0), 1.0, 1e-6);                          // the single 1e308 entry
+      EXPECT_NEAR(w_at(W, 10, 1), 1.0 / std::sqrt(72.0), 1e-6);        // 1e-200 everywhere
+      EXPECT_NEAR(w_at(W, 1, 2) / w_at(W, 0, 2), 2.0, 1e-6);                 // 1e200 x (1, 2, 3): proportions kept
     }
   }
 }
