@@ -137,6 +137,18 @@ def verdict(rows, tr):
         parts.append("τe = %s s: ratio %.2f at %.3g m → %.2f at %.3g m; Kendall τ = %.2f (Holm p = %.2g): %s."
                      % (tau, first["r"]["ratio"], first["radius"], last["r"]["ratio"], last["radius"], k["tau_k"],
                         k["p_holm"], what))
+    # How each model's time grows against the path (R times longer): growth factor of the last-10
+    # mean from the smallest to the largest radius, against the radius factor.
+    grow = []
+    for tau, _ in TAUS:
+        rs = sorted((c for c in rows if c["tau"] == tau), key=lambda c: c["radius"])
+        if len(rs) >= 2 and "ra" in rs[0]["r"]:
+            f = rs[-1]["radius"] / rs[0]["radius"]
+            grow.append("τe = %s s: replay ×%.2f, non-replay ×%.2f" % (
+                tau, rs[-1]["r"]["ra"] / rs[0]["r"]["ra"], rs[-1]["r"]["nb"] / rs[0]["r"]["nb"]))
+    if grow:
+        parts.append("From the smallest to the largest radius (paths ×%.3g) the last-10 means grow: %s."
+                     % (f, "; ".join(grow)))
     return " ".join(parts)
 
 
