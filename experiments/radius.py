@@ -134,9 +134,14 @@ def verdict(rows, tr):
             what = "replay's advantage **shrinks** with the radius"
         else:
             what = "no significant trend with the radius"
-        parts.append("τe = %s s: ratio %.2f at %.3g m → %.2f at %.3g m; Kendall τ = %.2f (Holm p = %.2g): %s."
+        level = ""
+        if len(rs) >= 3:
+            prev = rs[-2]
+            if prev["r"]["ci"][0] <= last["r"]["ci"][1] and last["r"]["ci"][0] <= prev["r"]["ci"][1]:
+                level = " (levelling off: the intervals at %.3g m and %.3g m overlap)" % (prev["radius"], last["radius"])
+        parts.append("τe = %s s: ratio %.2f at %.3g m → %.2f at %.3g m; Kendall τ = %.2f (Holm p = %.2g): %s%s."
                      % (tau, first["r"]["ratio"], first["radius"], last["r"]["ratio"], last["radius"], k["tau_k"],
-                        k["p_holm"], what))
+                        k["p_holm"], what, level))
     # How each model's time grows against the path (R times longer): growth factor of the last-10
     # mean from the smallest to the largest radius, against the radius factor.
     grow = []
