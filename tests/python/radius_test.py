@@ -26,7 +26,8 @@ def check(cond, what):
 
 
 def cell(r, tau, logs):
-    return dict(radius=r, tau=tau, r=dict(log=np.asarray(logs, float), ratio=float(np.exp(np.mean(logs)))))
+    ratio = float(np.exp(np.mean(logs)))
+    return dict(radius=r, tau=tau, r=dict(log=np.asarray(logs, float), ratio=ratio, ci=(0.95 * ratio, 1.05 * ratio)))
 
 
 # The trend: log ratios falling with the radius at tau 0.04 (advantage grows), rising at 0.2, flat at 1.
@@ -44,6 +45,7 @@ v = rd.verdict(rows, tr)
 check("τe = 0.04 s" in v and "**grows**" in v.split("τe = 0.2")[0], "verdict grows: %s" % v)
 check("**shrinks**" in v.split("τe = 0.2")[1].split("τe = 1 s")[0], "verdict shrinks: %s" % v)
 check("no significant trend" in v.split("τe = 1 s")[1], "verdict flat: %s" % v)
+check("levelling off" not in v.split("τe = 1 s")[0] and "levelling off" in v.split("τe = 1 s")[1], "levelling off: %s" % v)
 
 # Real sweeps, read back.
 with tempfile.TemporaryDirectory() as d:
