@@ -68,9 +68,10 @@ py::array_t<T> array1(const std::vector<T>& v) {
   std::copy(v.begin(), v.end(), a.mutable_data());
   return a;
 }
-// W column-major (72 x 100 as stored) -> a (72, 100) row-major array, as weights CSVs are laid out.
-py::array_t<double> weights_array(const double* W);
-// The place cells' field centres, (100, 2): x, y in m; cell = row * 10 + col, row 0 north, col 0 west.
+// W column-major (A x N as stored; 72 x 100 by default) -> an (A, N) row-major array, as weights
+// CSVs are laid out.
+py::array_t<double> weights_array(const double* W, int n_action, int n_place);
+// The place cells' field centres, (N, 2): x, y in m; cell = row * n + col, row 0 north, col 0 west.
 py::array_t<double> cell_centres(const model::Params& p);
 // A trial record as a dict {column: value} with trials.csv's columns (experiment/trials.hpp).
 py::dict trial_dict(const sim::TrialRecord& r);

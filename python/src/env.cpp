@@ -19,8 +19,6 @@
 namespace revreplay::python {
 namespace {
 
-using model::kPlace;
-using model::kSyn;
 using Start = std::array<double, 3>;
 using Goal = std::array<double, 2>;
 
@@ -32,7 +30,9 @@ std::string point(const double* v, int n) {
 
 class Env final : public sim::ExperimentObserver {
  public:
-  Env(model::Params p, std::uint64_t seed) : p_(std::move(p)), seed_(seed) {}
+  Env(model::Params p, std::uint64_t seed)
+      : p_(std::move(p)), kPlace(model::place_count(p_)), kSyn(model::synapse_count(p_)), seed_(seed),
+        rates_(std::size_t(kPlace), 0.0) {}
   ~Env() override { shutdown(); }
 
   // With a seed (or before the first trial, or after the last): experiment `seed` from its first
@@ -91,13 +91,13 @@ class Env final : public sim::ExperimentObserver {
     return wait_post();
   }
 
-  // The weights (72, 100) at the last trial boundary: the start of the current trial, or the end
+  // The weights (A, N) (action.count, place.grid_n^2; (72, 100) by default) at the last trial boundary: the start of the current trial, or the end
   // of the one just over (the continuous engines bring silent columns up to date only there, so
   // reading them mid-trial would change the numbers).
   py::object weights() {
     std::lock_guard<std::mutex> lock(m_);
     if (W_.empty()) return py::none();
-    return weights_array(W_.data());
+    return weights_array(W_.data(), p_.action_count, kPlace);
   }
 
   void close() {
@@ -286,6 +286,7 @@ class Env final : public sim::ExperimentObserver {
   }
 
   const model::Params p_;
+  const int kPlace, kSyn;  // the network's size
   std::uint64_t seed_;
   std::thread worker_;
   std::atomic<bool> stop_{false};
@@ -296,7 +297,7 @@ class Env final : public sim::ExperimentObserver {
   bool have_action_ = false, proceed_ = false, reached_goal_ = false, abandon_ = false, closed_ = false;
   double action_ = 0;
   sim::DecisionPoint dp_;
-  std::array<double, kPlace> rates_{};
+  std::vector<double> rates_;  // (N)
   body::Pose last_pose_;
   double last_t_ = 0;
   int trial_ = 0;

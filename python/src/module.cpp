@@ -27,9 +27,6 @@
 
 namespace revreplay::python {
 
-using model::kAction;
-using model::kPlace;
-
 model::Params resolve(const std::string& preset, const std::vector<std::string>& overrides) {
   return io::resolve(preset, overrides).params;
 }
@@ -40,7 +37,7 @@ const py::int_& in_range(const py::int_& v, const experiment::IntRange& r) {
   return v;
 }
 
-py::array_t<double> weights_array(const double* W) {
+py::array_t<double> weights_array(const double* W, int kAction, int kPlace) {
   py::array_t<double> a({std::size_t(kAction), std::size_t(kPlace)});
   double* d = a.mutable_data();
   for (int i = 0; i < kAction; ++i)
@@ -50,6 +47,7 @@ py::array_t<double> weights_array(const double* W) {
 
 py::array_t<double> cell_centres(const model::Params& p) {
   const model::Network net(p);
+  const int kPlace = net.n_place();
   py::array_t<double> a({std::size_t(kPlace), std::size_t(2)});
   double* d = a.mutable_data();
   for (int j = 0; j < kPlace; ++j) d[2 * j] = net.centre_x(j), d[2 * j + 1] = net.centre_y(j);
@@ -145,8 +143,10 @@ PYBIND11_MODULE(_core, m) {
   });
   m.attr("__version__") = kVersion;
   m.attr("git_revision") = kGitRevision;
-  m.attr("n_place") = model::kPlace;
-  m.attr("n_action") = model::kAction;
+  // The default network's size (place.grid_n = 10, action.count = 72); the arrays follow the
+  // parameters of each call.
+  m.attr("n_place") = model::kDefaultGrid * model::kDefaultGrid;
+  m.attr("n_action") = model::kDefaultAction;
   python::bind_tables(m);
   python::bind_trace(m);
   python::bind_run(m);

@@ -12,19 +12,21 @@
 namespace revreplay::python {
 namespace {
 
-using model::kAction;
-using model::kPlace;
-using model::kSyn;
-
 // One experiment's recordings, and the run's count of finished trials (for the progress ETA).
 struct Recorder final : sim::ExperimentObserver {
+  int kPlace = 0, kAction = 0, kSyn = 0;  // the network's size (set_size)
+  void set_size(const model::Params& p) {
+    kPlace = model::place_count(p);
+    kAction = p.action_count;
+    kSyn = model::synapse_count(p);
+  }
   double dt = 0;  // activity interval; 0: no activity
   bool record_weights = false;
   std::atomic<long>* trials_done = nullptr;
   std::vector<std::int32_t> trial, reward, ev_trial;
   std::vector<double> t, pose, action, rates, ev_t;
   std::vector<std::string> ev_name;
-  std::vector<std::vector<double>> W;  // column-major 72 x 100: the initial weights, then after each trial
+  std::vector<std::vector<double>> W;  // column-major A x N: the initial weights, then after each trial
 
   void trial_start(const sim::ExperimentSpec&, int tr, const double* w) override {
     if (record_weights && tr == 1) W.emplace_back(w, w + kSyn);
@@ -63,7 +65,7 @@ struct Recorder final : sim::ExperimentObserver {
     d["cells"] = cell_centres(p);
     return d;
   }
-  py::array_t<double> weights() const {  // (trials + 1, 72, 100): action cell x place cell
+  py::array_t<double> weights() const {  // (trials + 1, A, N): action cell x place cell
     py::array_t<double> a({W.size(), std::size_t(kAction), std::size_t(kPlace)});
     double* d = a.mutable_data();
     for (const std::vector<double>& w : W)
@@ -90,6 +92,7 @@ py::dict run(const std::string& preset, const std::vector<std::string>& override
   std::vector<Recorder> recorders(n);
   std::atomic<long> trials_done{0};
   for (Recorder& r : recorders) {
+    r.set_size(e.params);
     r.dt = record_activity ? activity_dt : 0.0;
     r.record_weights = record_weights;
     r.trials_done = &trials_done;

@@ -17,11 +17,9 @@
 namespace revreplay::python {
 namespace {
 
-using model::kAction;
-using model::kPlace;
-using model::kSyn;
-
 struct Collect final : sim::TraceSink {
+  int kPlace, kAction, kSyn;  // the network's size
+  explicit Collect(const model::Network& net) : kPlace(net.n_place()), kAction(net.n_action()), kSyn(net.n_syn()) {}
   std::vector<double> t, rates, currents, psi, D, F, place, ymean, y;
   std::vector<double> ev_t;
   std::vector<std::string> ev_name;
@@ -96,8 +94,12 @@ std::vector<sim::TrajectoryRow> parse_rows(const Trajectory& trajectory) {
 std::vector<double> initial_weights(const py::object& weights, const model::Network& net, std::uint64_t seed) {
   if (weights.is_none()) return sim::random_weights(net, seed);
   const auto w = weights.cast<py::array_t<double, py::array::c_style | py::array::forcecast>>();
+  const int kAction = net.n_action(), kPlace = net.n_place();
   if (w.ndim() != 2 || w.shape(0) != kAction || w.shape(1) != kPlace)
-    throw InputError("weights: expected an array of shape (72, 100) (action cells x place cells)");
+    throw InputError("weights: expected an array of shape (" + std::to_string(kAction) + ", " + std::to_string(kPlace) +
+                     ") (action cells x place cells: action.count x place.grid_n^2), got " +
+                     (w.ndim() == 2 ? "(" + std::to_string(w.shape(0)) + ", " + std::to_string(w.shape(1)) + ")"
+                                    : std::to_string(w.ndim()) + " dimension(s)"));
   std::string text;
   for (int i = 0; i < kAction; ++i) {
     for (int j = 0; j < kPlace; ++j) {
@@ -106,7 +108,7 @@ std::vector<double> initial_weights(const py::object& weights, const model::Netw
     }
     text += '\n';
   }
-  return io::parse_weights(text, "weights array");
+  return io::parse_weights(text, "weights array", kAction, kPlace);
 }
 
 // The published stepper reads row n as iteration n and records at most one sample a row: rows
@@ -155,7 +157,8 @@ py::dict trace(const std::string& preset, const std::vector<std::string>& overri
   spec.snapshot_times = snapshot_at;
   std::atomic<bool> stop{false};
   spec.stop = &stop;
-  Collect sink;
+  Collect sink(net);
+  const int kPlace = net.n_place(), kAction = net.n_action();
   sim::TraceResult res;
   std::exception_ptr err;
   std::atomic<bool> running{true};
@@ -188,12 +191,12 @@ py::dict trace(const std::string& preset, const std::vector<std::string>& overri
   out["place_input"] = array2(sink.place, T, kPlace);
   out["action_mean"] = array2(sink.ymean, T, kAction);
   out["action"] = array2(sink.y, T, kAction);
-  out["weights_final"] = weights_array(res.W_final.data());
-  out["elig_final"] = weights_array(res.e_final.data());
+  out["weights_final"] = weights_array(res.W_final.data(), kAction, kPlace);
+  out["elig_final"] = weights_array(res.e_final.data(), kAction, kPlace);
   out["event_t"] = array1(sink.ev_t);
   out["event_name"] = sink.ev_name;
   py::list snaps;
-  for (const auto& [tt, W, e] : sink.snaps) snaps.append(py::make_tuple(tt, weights_array(W.data()), weights_array(e.data())));
+  for (const auto& [tt, W, e] : sink.snaps) snaps.append(py::make_tuple(tt, weights_array(W.data(), kAction, kPlace), weights_array(e.data(), kAction, kPlace)));
   out["snapshots"] = snaps;
   out["cells"] = cell_centres(p);
   py::dict stats;

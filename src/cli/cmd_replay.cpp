@@ -55,11 +55,11 @@ std::string timing_csv(const std::vector<experiment::ReplayTiming>& timing) {
 }
 
 std::string raster_csv(const sim::RateSeries& rates) {
-  std::string r = io::series_header("rate", model::kPlace) + "\n";
+  std::string r = io::series_header("rate", rates.n) + "\n";
   for (std::size_t k = 0; k < rates.t.size(); ++k) {
     std::string line;
     io::append_number(line, rates.t[k]);
-    for (int c = 0; c < model::kPlace; ++c) {
+    for (int c = 0; c < rates.n; ++c) {
       line += ',';
       io::append_number(line, rates.x[k][std::size_t(c)]);
     }

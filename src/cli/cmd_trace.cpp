@@ -33,6 +33,13 @@ constexpr const char* kUsage =
     "per quantity, the final weights and eligibility, snapshots, events.csv and manifest.json\n"
     "(--format hdf5: the same numbers as datasets of one file, trace.h5, and manifest.json).";
 
+// The network's size (place.grid_n, action.count): every block's length and the CSV headers.
+struct NetSize {
+  int action, place;
+  explicit NetSize(const model::Params& p) : action(p.action_count), place(model::place_count(p)) {}
+  int syn() const { return action * place; }
+};
+
 // Nothing non-finite is ever written: the first bad value stops the trace (exit 3).
 void check_finite(double t, const char* block, const double* v, int n) {
   for (int i = 0; i < n; ++i)
@@ -40,15 +47,14 @@ void check_finite(double t, const char* block, const double* v, int n) {
       throw NumericalError("non-finite value at t = " + number_fixed(t) + " s: " + block + "_" + std::to_string(i) +
                            " = " + number_fixed(v[i]) + " (a step too large for the dynamics? try a smaller --dt or CVODE)");
 }
-void check_matrix(double t, const char* block, const double* W) {
-  for (int n = 0; n < model::kSyn; ++n)
+void check_matrix(double t, const char* block, const double* W, const NetSize& z) {
+  for (int n = 0; n < z.syn(); ++n)
     if (!std::isfinite(W[n]))
       throw NumericalError("non-finite value at t = " + number_fixed(t) + " s: " + block + "[action " +
-                           std::to_string(n % model::kAction) + ", place " + std::to_string(n / model::kAction) + "]");
+                           std::to_string(n % z.action) + ", place " + std::to_string(n / z.action) + "]");
 }
-void check_sample(const sim::TraceSample& s) {
-  using model::kAction;
-  using model::kPlace;
+void check_sample(const sim::TraceSample& s, const NetSize& z) {
+  const int kAction = z.action, kPlace = z.place;
   check_finite(s.t, "rate", s.x, kPlace);
   check_finite(s.t, "I", s.I, kPlace);
   check_finite(s.t, "psi", s.psi, kPlace);
@@ -62,10 +68,9 @@ void check_sample(const sim::TraceSample& s) {
 // Streams every sample into the per-quantity CSVs.
 class CsvSink final : public sim::TraceSink {
  public:
-  CsvSink(const std::string& dir, const std::vector<std::string>& snap_tokens)
-      : dir_(dir), tokens_(snap_tokens) {
-    using model::kAction;
-    using model::kPlace;
+  CsvSink(const std::string& dir, const std::vector<std::string>& snap_tokens, const NetSize& z)
+      : dir_(dir), tokens_(snap_tokens), z_(z) {
+    const int kAction = z.action, kPlace = z.place;
     rates_ = io::CsvWriter(dir + "/rates.csv", io::series_header("rate", kPlace));
     currents_ = io::CsvWriter(dir + "/currents.csv", io::series_header("I", kPlace));
     psi_ = io::CsvWriter(dir + "/psi.csv", io::series_header("psi", kPlace));
@@ -77,9 +82,8 @@ class CsvSink final : public sim::TraceSink {
     events_ = io::CsvWriter(dir + "/events.csv", "t,event");
   }
   void sample(const sim::TraceSample& s) override {
-    using model::kAction;
-    using model::kPlace;
-    check_sample(s);
+    const int kAction = z_.action, kPlace = z_.place;
+    check_sample(s, z_);
     rates_.row(s.t, s.x, kPlace);
     currents_.row(s.t, s.I, kPlace);
     psi_.row(s.t, s.psi, kPlace);
@@ -95,11 +99,11 @@ class CsvSink final : public sim::TraceSink {
     events_.line(line + "," + name);
   }
   void snapshot(std::size_t k, double t, const double* W, const double* e) override {
-    check_matrix(t, "W", W);
-    check_matrix(t, "e", e);
+    check_matrix(t, "W", W, z_);
+    check_matrix(t, "e", e, z_);
     (void)t;
-    io::write_matrix(dir_ + "/weights_t" + tokens_[k] + ".csv", W);
-    io::write_matrix(dir_ + "/elig_t" + tokens_[k] + ".csv", e);
+    io::write_matrix(dir_ + "/weights_t" + tokens_[k] + ".csv", W, z_.action, z_.place);
+    io::write_matrix(dir_ + "/elig_t" + tokens_[k] + ".csv", e, z_.action, z_.place);
     written_.push_back("weights_t" + tokens_[k] + ".csv");
     written_.push_back("elig_t" + tokens_[k] + ".csv");
   }
@@ -111,15 +115,15 @@ class CsvSink final : public sim::TraceSink {
  private:
   std::string dir_;
   std::vector<std::string> tokens_;
+  NetSize z_;
   std::vector<std::string> written_;
   io::CsvWriter rates_, currents_, psi_, d_, f_, place_, ymean_, y_, events_;
 };
 
-// A 72 x 100 matrix (column-major in memory) in the CSV's layout: row i = action cell i,
+// An A x N matrix (column-major in memory) in the CSV's layout: row i = action cell i,
 // column j = place cell j, row-major.
-std::vector<double> action_by_place(const double* W_colmajor) {
-  using model::kAction;
-  using model::kPlace;
+std::vector<double> action_by_place(const double* W_colmajor, const NetSize& z) {
+  const int kAction = z.action, kPlace = z.place;
   std::vector<double> out(std::size_t(kAction) * kPlace);
   for (int i = 0; i < kAction; ++i)
     for (int j = 0; j < kPlace; ++j) out[std::size_t(i) * kPlace + j] = W_colmajor[std::size_t(j) * kAction + i];
@@ -131,12 +135,13 @@ std::vector<double> action_by_place(const double* W_colmajor) {
 // and /events/name (written by finish()).
 class Hdf5Sink final : public sim::TraceSink {
  public:
-  Hdf5Sink(io::H5File& h5, const std::vector<std::string>& snap_tokens) : h5_(h5), tokens_(snap_tokens) {
+  Hdf5Sink(io::H5File& h5, const std::vector<std::string>& snap_tokens, const NetSize& z)
+      : h5_(h5), tokens_(snap_tokens), z_(z) {
     h5_.create_rows("t");
-    for (const auto& [name, n] : kSeries) h5_.create_rows(name, std::size_t(n));
+    for (const auto& [name, action] : kSeries) h5_.create_rows(name, std::size_t(action ? z.action : z.place));
   }
   void sample(const sim::TraceSample& s) override {
-    check_sample(s);
+    check_sample(s, z_);
     h5_.append_rows("t", &s.t);
     const double* v[] = {s.x, s.I, s.psi, s.D, s.F, s.place_input, s.ytilde, s.y};
     for (std::size_t k = 0; k < std::size(kSeries); ++k) h5_.append_rows(kSeries[k].first, v[k]);
@@ -146,26 +151,29 @@ class Hdf5Sink final : public sim::TraceSink {
     event_name_.push_back(name);
   }
   void snapshot(std::size_t k, double t, const double* W, const double* e) override {
-    check_matrix(t, "W", W);
-    check_matrix(t, "e", e);
-    h5_.write("weights_t" + tokens_[k], action_by_place(W).data(), model::kAction, model::kPlace);
-    h5_.write("elig_t" + tokens_[k], action_by_place(e).data(), model::kAction, model::kPlace);
+    check_matrix(t, "W", W, z_);
+    check_matrix(t, "e", e, z_);
+    const std::size_t A = std::size_t(z_.action), N = std::size_t(z_.place);
+    h5_.write("weights_t" + tokens_[k], action_by_place(W, z_).data(), A, N);
+    h5_.write("elig_t" + tokens_[k], action_by_place(e, z_).data(), A, N);
   }
   void finish(const double* W_final, const double* e_final) {
-    h5_.write("weights_final", action_by_place(W_final).data(), model::kAction, model::kPlace);
-    h5_.write("elig_final", action_by_place(e_final).data(), model::kAction, model::kPlace);
+    const std::size_t A = std::size_t(z_.action), N = std::size_t(z_.place);
+    h5_.write("weights_final", action_by_place(W_final, z_).data(), A, N);
+    h5_.write("elig_final", action_by_place(e_final, z_).data(), A, N);
     h5_.write("events/t", event_t_.data(), event_t_.size());
     h5_.write_strings("events/name", event_name_);
   }
 
  private:
-  // In the order of TraceSample's blocks in sample(): x, I, psi, D, F, place_input, ytilde, y.
-  static constexpr std::pair<const char*, int> kSeries[] = {
-      {"rates", model::kPlace},       {"currents", model::kPlace}, {"psi", model::kPlace},
-      {"stp_d", model::kPlace},       {"stp_f", model::kPlace},    {"place_input", model::kPlace},
-      {"action_mean", model::kAction}, {"action", model::kAction}};
+  // In the order of TraceSample's blocks in sample(): x, I, psi, D, F, place_input, ytilde, y
+  // (true: a block of the action cells, false: of the place cells).
+  static constexpr std::pair<const char*, bool> kSeries[] = {
+      {"rates", false}, {"currents", false}, {"psi", false},        {"stp_d", false},
+      {"stp_f", false}, {"place_input", false}, {"action_mean", true}, {"action", true}};
   io::H5File& h5_;
   std::vector<std::string> tokens_;
+  NetSize z_;
   std::vector<double> event_t_;
   std::vector<std::string> event_name_;
 };
@@ -178,7 +186,7 @@ po::options_description trace_options() {
       ("pose-topic", po::value<std::string>(), "--bag: the pose topic, Pose2D or nav_msgs/Odometry (default /<$MIRO_ROBOT_NAME or miro>/sensors/body_pose)")
       ("reward-topic", po::value<std::string>(), "--bag: the reward topic, std_msgs/UInt8 (default: the goal test on the pose)")
       ("out", po::value<std::string>(), "output directory")
-      ("weights", po::value<std::string>(), "initial weights CSV, 72 rows x 100 columns (default: drawn from --seed)")
+      ("weights", po::value<std::string>(), "initial weights CSV, action.count rows x place.grid_n^2 columns (72 x 100 by default; default: drawn from --seed)")
       ("seed", po::value<std::string>()->default_value("1"), "seed of the initial weights and of any decision sampling")
       ("sample-dt", po::value<double>()->default_value(0.01), "sampling interval of the recordings (s)")
       ("snapshot-at", po::value<std::string>(), "comma-separated times for weights_t<t>.csv / elig_t<t>.csv")
@@ -205,15 +213,15 @@ std::vector<std::string> snapshot_times(const po::variables_map& vm, const std::
   return tokens;
 }
 
-// What the recordings will take: one row of 745 numbers per sample (~21 bytes each as text, at
-// most 8 in HDF5 before compression); refused above --max-output-gb.
+// What the recordings will take: one row of 6 N + 2 A + 1 numbers per sample (745 by default, (~21 bytes each as text, at
+// most 8 in HDF5 before compression)); refused above --max-output-gb.
 void check_output_size(const po::variables_map& vm, const model::Params& p, const std::vector<sim::TrajectoryRow>& rows,
                        double sample_dt, bool hdf5) {
   const double span = rows.back().t - rows.front().t;
   const bool published = model::published_loop(p);
   double samples = std::floor(span / sample_dt) + 1;
   if (published) samples = std::min(samples, double(rows.size()));
-  const double per_row = (6.0 * model::kPlace + 2.0 * model::kAction + 1.0) * (hdf5 ? 8.0 : 21.0);
+  const double per_row = (6.0 * model::place_count(p) + 2.0 * p.action_count + 1.0) * (hdf5 ? 8.0 : 21.0);
   const double bytes = samples * per_row;
   const double limit = vm["max-output-gb"].as<double>();
   if (!(limit > 0)) throw InputError("--max-output-gb must be > 0");
@@ -230,13 +238,14 @@ struct Sinks {
   std::unique_ptr<io::H5File> h5;
   std::unique_ptr<Hdf5Sink> h5sink;
   sim::TraceSink* sink = nullptr;
-  Sinks(bool hdf5, const std::string& out, const std::vector<std::string>& tokens) {
+  NetSize z;
+  Sinks(bool hdf5, const std::string& out, const std::vector<std::string>& tokens, const NetSize& size) : z(size) {
     if (hdf5) {
       h5 = std::make_unique<io::H5File>(out + "/trace.h5");
-      h5sink = std::make_unique<Hdf5Sink>(*h5, tokens);
+      h5sink = std::make_unique<Hdf5Sink>(*h5, tokens, z);
       sink = h5sink.get();
     } else {
-      csv = std::make_unique<CsvSink>(out, tokens);
+      csv = std::make_unique<CsvSink>(out, tokens, z);
       sink = csv.get();
     }
   }
@@ -244,8 +253,8 @@ struct Sinks {
     if (h5sink) {
       h5sink->finish(res.W_final.data(), res.e_final.data());
     } else {
-      io::write_matrix(out + "/weights_final.csv", res.W_final.data());
-      io::write_matrix(out + "/elig_final.csv", res.e_final.data());
+      io::write_matrix(out + "/weights_final.csv", res.W_final.data(), z.action, z.place);
+      io::write_matrix(out + "/elig_final.csv", res.e_final.data(), z.action, z.place);
       csv->commit();
     }
   }
@@ -340,7 +349,7 @@ int cmd_trace(int argc, char** argv) {
   const model::Network net(rc.params);
   const std::uint64_t seed = seed_option(vm);
   const std::string weights_source = vm.count("weights") ? vm["weights"].as<std::string>() : "seed";
-  const std::vector<double> W0 = vm.count("weights") ? io::read_weights(weights_source) : sim::random_weights(net, seed);
+  const std::vector<double> W0 = vm.count("weights") ? io::read_weights(weights_source, net.n_action(), net.n_place()) : sim::random_weights(net, seed);
   sim::TraceSpec spec;
   spec.seed = seed;
   spec.sample_dt = vm["sample-dt"].as<double>();
@@ -367,13 +376,13 @@ int cmd_trace(int argc, char** argv) {
   // ---- run
   spec.stop = &interrupt_flag();
   const auto started = std::chrono::steady_clock::now();
-  Sinks sinks(hdf5, out, tokens);
+  Sinks sinks(hdf5, out, tokens, NetSize(rc.params));
   if (vm.count("bag")) io::write_text(out + "/trajectory.csv", bag.csv);  // the rows the bag gave
   const sim::TraceResult res = sim::run_trace(net, rows, W0.data(), spec, *sinks.sink);
   if (res.interrupted) throw_if_interrupted();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  check_matrix(rows.back().t, "W", res.W_final.data());
-  check_matrix(rows.back().t, "e", res.e_final.data());
+  check_matrix(rows.back().t, "W", res.W_final.data(), sinks.z);
+  check_matrix(rows.back().t, "e", res.e_final.data(), sinks.z);
   sinks.finish(out, res);
 
   const double simulated = rows.back().t - rows.front().t;

@@ -18,10 +18,6 @@
 
 namespace revreplay::experiment {
 
-using model::kAction;
-using model::kPlace;
-using model::kSyn;
-
 const char* const kBlockNames[7] = {"I", "x", "D", "F", "psi", "e", "W"};
 
 namespace {
@@ -35,7 +31,9 @@ struct Capture final : sim::TraceSink {
   const std::vector<double>& times;
   std::vector<State> at;
   std::vector<bool> got;
-  explicit Capture(const std::vector<double>& t) : times(t), at(t.size()), got(t.size(), false) {}
+  const int kPlace, kSyn;  // the network's size
+  Capture(const std::vector<double>& t, const model::Network& net)
+      : times(t), at(t.size()), got(t.size(), false), kPlace(net.n_place()), kSyn(net.n_syn()) {}
   int index(double t) const {
     for (std::size_t k = 0; k < times.size(); ++k)
       if (std::fabs(times[k] - t) < 1e-7) return int(k);
@@ -181,8 +179,9 @@ void block_errors(AccuracyRow& row, const std::vector<State>& a, const std::vect
   for (const auto& [ta, tb] : periods) {
     const int k0 = time_index(times, ta), k1 = time_index(times, tb);
     if (k0 < 0 || k1 < 0 || k1 <= k0) continue;
+    const std::size_t kSyn = a[std::size_t(k1)].b[6].size();
     std::vector<double> da(kSyn), dr(kSyn);
-    for (int n = 0; n < kSyn; ++n) {
+    for (std::size_t n = 0; n < kSyn; ++n) {
       da[n] = a[std::size_t(k1)].b[6][n] - a[std::size_t(k0)].b[6][n];
       dr[n] = ref[std::size_t(k1)].b[6][n] - ref[std::size_t(k0)].b[6][n];
     }
@@ -240,7 +239,7 @@ struct Study {
     model::Params p = base;
     for (const auto& o : overrides) io::apply_override(p, o, "accuracy");
     const model::Network net(p);
-    Capture cap(times);
+    Capture cap(times, net);
     sim::TraceSpec ts2;
     ts2.sample_dt = grid;
     ts2.snapshot_times = times;

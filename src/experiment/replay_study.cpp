@@ -18,18 +18,17 @@
 
 namespace revreplay::experiment {
 
-using model::kPlace;
-
 namespace {
 
 struct Recorder final : sim::TraceSink {
+  explicit Recorder(int n_place) : rates(n_place), kPlace(n_place) {}
   sim::RateSeries rates;
-  std::vector<std::array<double, kPlace>> place;
+  const int kPlace;
+  std::vector<std::vector<double>> place;
   std::vector<std::pair<double, std::string>> events;
   void sample(const sim::TraceSample& s) override {
     rates.add(s.t, s.x);
-    place.emplace_back();
-    std::copy(s.place_input, s.place_input + kPlace, place.back().begin());
+    place.emplace_back(s.place_input, s.place_input + kPlace);
   }
   void event(double t, const std::string& n) override { events.emplace_back(t, n); }
   void snapshot(std::size_t, double, const double*, const double*) override {}
@@ -62,7 +61,7 @@ std::vector<ReplayEvent> analyse_path(const model::Params& p, const std::vector<
                                       sim::RateSeries* rates_out) {
   const model::Network net(p);
   const std::vector<double> W0 = sim::random_weights(net, seed);
-  Recorder rec;
+  Recorder rec(net.n_place());
   sim::TraceSpec spec;
   spec.sample_dt = 0.001;
   spec.seed = seed;
@@ -90,7 +89,7 @@ std::vector<ReplayEvent> analyse_path(const model::Params& p, const std::vector<
       }
     if (t_inj < 0) continue;  // replay off
     // The visit window: this trial's exploration (since the previous reset).
-    sim::RateSeries window;
+    sim::RateSeries window(net.n_place());
     for (std::size_t k = 0; k < rec.rates.t.size(); ++k)
       if (rec.rates.t[k] >= prev_end && rec.rates.t[k] < t_on + p.reward_duration) window.add(rec.rates.t[k], rec.rates.x[k].data());
     std::size_t ki = 0;
@@ -184,6 +183,7 @@ void straight_paths(const model::Params& base, const ReplayStudySpec& spec, cons
       if (L == spec.lengths.back() && name.rfind("inhibition=", 0) == 0) {
         ReplayRaster r;
         r.condition = name.substr(0, 10) + "_" + name.substr(11);
+        r.rates.n = rates.n;
         for (std::size_t k = 0; k < rates.t.size(); ++k) {
           if (rates.t[k] < rows.back().t - p.reward_duration + 0.8) continue;
           r.rates.t.push_back(rates.t[k]);

@@ -78,9 +78,9 @@ std::string part_path(const std::string& dir, int k) { return dir + "/parts/" + 
 std::vector<double> write_activity_cells(const std::string& dir, const model::Params& p) {
   fs::create_directories(dir);
   const model::Network net(p);
-  std::vector<double> xy(2 * model::kPlace);
+  std::vector<double> xy(2 * std::size_t(net.n_place()));
   std::string text = "cell,x,y\n";
-  for (int j = 0; j < model::kPlace; ++j) {
+  for (int j = 0; j < net.n_place(); ++j) {
     xy[std::size_t(2 * j)] = net.centre_x(j);
     xy[std::size_t(2 * j + 1)] = net.centre_y(j);
     text += std::to_string(j) + "," + num(xy[std::size_t(2 * j)]) + "," + num(xy[std::size_t(2 * j + 1)]) + "\n";
@@ -113,15 +113,16 @@ void signal_hook(const sim::ExperimentSpec& e, int trial, const std::string& nam
 // Records one experiment's trajectories and weights into memory; written when it finishes.
 class Recorder final : public sim::ExperimentObserver {
  public:
-  Recorder(const Recording& s, std::atomic<long>& trials_done) : spec_(s), trials_done_(trials_done) {}
+  Recorder(const Recording& s, const model::Params& p, std::atomic<long>& trials_done)
+      : spec_(s), params_(p), n_place_(model::place_count(p)), n_syn_(model::synapse_count(p)), trials_done_(trials_done) {}
   void trial_start(const sim::ExperimentSpec& e, int trial, const double* W) override {
     signal_hook(e, trial, "trial_start");
-    if (spec_.record_weights && trial == 1) weights_.emplace_back(0, std::vector<double>(W, W + model::kSyn));
+    if (spec_.record_weights && trial == 1) weights_.emplace_back(0, std::vector<double>(W, W + n_syn_));
   }
   void trial_done(const sim::ExperimentSpec&, const sim::TrialRecord& r, const double* W) override {
     trials_done_.fetch_add(1);
     finished_.push_back(r);
-    if (spec_.record_weights) weights_.emplace_back(r.trial, std::vector<double>(W, W + model::kSyn));
+    if (spec_.record_weights) weights_.emplace_back(r.trial, std::vector<double>(W, W + n_syn_));
   }
   bool wants_poses() const override { return spec_.record_trajectory; }
   double activity_interval() const override { return spec_.record_activity ? spec_.activity_dt : 0.0; }
@@ -140,7 +141,7 @@ class Recorder final : public sim::ExperimentObserver {
         l += ',';
         io::append_number(l, v);
       }
-      for (int j = 0; j < model::kPlace; ++j) {
+      for (int j = 0; j < n_place_; ++j) {
         l += ',';
         io::append_number(l, a.rates[j]);
       }
@@ -205,14 +206,14 @@ class Recorder final : public sim::ExperimentObserver {
     for (const auto& [n, W] : weights_) {
       char b[64];
       std::snprintf(b, sizeof b, "/weights/%s_trial_%02d.csv", part_name(k).c_str(), n);
-      io::write_matrix(dir + b, W.data());
+      io::write_matrix(dir + b, W.data(), params_.action_count, n_place_);
     }
   }
 
  private:
-  static std::string activity_header() {
+  std::string activity_header() const {
     std::string h = "trial,t,x,y,theta,reward,action_angle,action_magnitude";
-    for (int j = 0; j < model::kPlace; ++j) h += ",r" + std::to_string(j);
+    for (int j = 0; j < n_place_; ++j) h += ",r" + std::to_string(j);
     return h;
   }
   std::string events_csv() const {
@@ -227,13 +228,15 @@ class Recorder final : public sim::ExperimentObserver {
       act_h5_->create_rows("t");
       act_h5_->create_rows("pose", 3);
       act_h5_->create_rows("action", 2);
-      act_h5_->create_rows("rates", model::kPlace);
+      act_h5_->create_rows("rates", n_place_);
     }
     return *act_h5_;
   }
   void write_activity_h5();
 
   const Recording& spec_;
+  const model::Params& params_;
+  const int n_place_, n_syn_;  // the network's size
   std::atomic<long>& trials_done_;
   std::string act_base_, act_line_;
   int experiment_ = 0;
@@ -259,7 +262,7 @@ void Recorder::write_activity_h5() {
   io::H5File& f = activity_h5();
   f.write("trial", act_trial_.data(), act_trial_.size());
   f.write("reward", act_reward_.data(), act_reward_.size());
-  f.write("cells", cells_->data(), model::kPlace, 2);
+  f.write("cells", cells_->data(), std::size_t(n_place_), 2);
   f.write("events/trial", ev_trial_.data(), ev_trial_.size());
   f.write("events/t", ev_t_.data(), ev_t_.size());
   f.write_strings("events/name", ev_name_);
@@ -268,7 +271,7 @@ void Recorder::write_activity_h5() {
   f.attr("git_revision", kGitRevision);
   f.attr("/", "activity_dt", spec_.activity_dt);
   f.attr_int("/", "experiment", experiment_);
-  io::describe_activity_h5(f);
+  io::describe_activity_h5(f, params_);
   f.commit();
 }
 
@@ -369,7 +372,7 @@ ItemsOutcome run_items(const std::vector<Item>& items, int threads, const std::a
   std::mutex mu;
   const auto job = [&](std::size_t i) {
     const Item& it = items[i];
-    Recorder rec(it, trials_done);
+    Recorder rec(it, *it.params, trials_done);
     rec.set_activity(it.dir + "/activity", it.spec.index, it.record_activity ? &cells.at(it.dir) : nullptr);
     sim::ExperimentResult r = sim::run_experiment(*it.params, it.spec, &rec, &stop);
     if (r.interrupted) {

@@ -67,11 +67,11 @@ std::vector<sim::TrajectoryRow> read_trajectory(const std::string& path) {
   return parse_trajectory(ss.str(), path);
 }
 
-std::vector<double> read_weights(const std::string& path) {
+std::vector<double> read_weights(const std::string& path, int n_action, int n_place) {
   std::ifstream file = open(path, "weights");
   std::ostringstream ss;
   ss << file.rdbuf();
-  return parse_weights(ss.str(), path);
+  return parse_weights(ss.str(), path, n_action, n_place);
 }
 
 std::vector<sim::TrajectoryRow> parse_trajectory(const std::string& text, const std::string& path) {
@@ -138,10 +138,30 @@ std::vector<sim::TrajectoryRow> parse_trajectory(const std::string& text, const 
   return rows;
 }
 
-std::vector<double> parse_weights(const std::string& text, const std::string& path) {
+std::vector<double> parse_weights(const std::string& text, const std::string& path, int n_action, int n_place) {
   check_text_encoding(text, path);
-  using model::kAction;
-  using model::kPlace;
+  const int kAction = n_action, kPlace = n_place;
+  const std::string shape = std::to_string(kAction) + " rows x " + std::to_string(kPlace) +
+                            " columns (action.count x place.grid_n^2, no header)";
+  {  // The shape first: a file of another network's size is refused as such.
+    std::istringstream f(text);
+    std::string line;
+    int n = 0, rows = 0;
+    std::size_t cols = 0;
+    while (std::getline(f, line)) {
+      ++n;
+      if (trim(line).empty()) continue;
+      const std::size_t c = split(line).size();
+      if (rows == 0) cols = c;
+      else if (c != cols)
+        throw InputError(path + ":" + std::to_string(n) + ": " + std::to_string(c) + " values, the first row has " +
+                         std::to_string(cols) + " (expected " + shape + ")");
+      ++rows;
+    }
+    if (rows != kAction || cols != std::size_t(kPlace))
+      throw InputError(path + ": a weights matrix of " + std::to_string(rows) + " rows x " + std::to_string(cols) +
+                       " columns, expected " + shape);
+  }
   std::istringstream f(text);
   std::vector<double> W(std::size_t(kAction) * kPlace);
   std::string line;
@@ -150,11 +170,7 @@ std::vector<double> parse_weights(const std::string& text, const std::string& pa
     ++n;
     if (trim(line).empty()) continue;
     const std::string where = path + ":" + std::to_string(n);
-    if (row >= kAction) throw InputError(where + ": more than " + std::to_string(kAction) + " rows (expected 72 x 100)");
     const std::vector<std::string> v = split(line);
-    if (int(v.size()) != kPlace)
-      throw InputError(where + ": expected " + std::to_string(kPlace) + " values, found " + std::to_string(v.size()) +
-                       " (expected 72 rows x 100 columns, no header)");
     for (int j = 0; j < kPlace; ++j) {
       const double w = number(v[j], where, std::to_string(j + 1));
       if (w < 0) throw InputError(where + ": column " + std::to_string(j + 1) + " value '" + shown(trim(v[j])) + "' is negative");
@@ -162,8 +178,6 @@ std::vector<double> parse_weights(const std::string& text, const std::string& pa
     }
     ++row;
   }
-  if (row != kAction)
-    throw InputError(path + ": found " + std::to_string(row) + " rows, expected " + std::to_string(kAction) + " (72 x 100)");
   return W;
 }
 
@@ -242,9 +256,8 @@ void CsvWriter::discard() {
   std::filesystem::remove(path_ + ".tmp", ec);
 }
 
-void write_matrix(const std::string& path, const double* W) {
-  using model::kAction;
-  using model::kPlace;
+void write_matrix(const std::string& path, const double* W, int n_action, int n_place) {
+  const int kAction = n_action, kPlace = n_place;
   std::string out;
   out.reserve(std::size_t(kAction) * kPlace * 24);
   for (int i = 0; i < kAction; ++i) {

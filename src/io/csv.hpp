@@ -14,12 +14,13 @@ namespace revreplay::io {
 // Header `t,x,y,theta,reward` (any column order); t strictly increasing and finite, x, y,
 // theta finite (theta wrapped to [0, 2pi)), reward in {-1, 0, 1}; at least 2 rows.
 std::vector<sim::TrajectoryRow> read_trajectory(const std::string& path);
-// 72 rows (action cells) x 100 columns (place cells), no header, finite and >= 0.
-// Returned column-major (the 72 weights of place cell j contiguous).
-std::vector<double> read_weights(const std::string& path);
+// n_action rows (action cells) x n_place columns (place cells), no header, finite and >= 0 (72 x
+// 100 for the default network). A file of another shape is refused naming the file, the shape
+// expected and the shape found. Returned column-major (the weights of place cell j contiguous).
+std::vector<double> read_weights(const std::string& path, int n_action, int n_place);
 // The same from text in memory; `name` stands for the file in messages (fuzzing, tests).
 std::vector<sim::TrajectoryRow> parse_trajectory(const std::string& text, const std::string& name);
-std::vector<double> parse_weights(const std::string& text, const std::string& name);
+std::vector<double> parse_weights(const std::string& text, const std::string& name, int n_action, int n_place);
 
 // Append the shortest round-trip text of v.
 void append_number(std::string& out, double v);
@@ -46,7 +47,7 @@ class CsvWriter {
 };
 
 // Write a 72 x 100 matrix (column-major in memory) as 72 rows of 100 values, no header.
-void write_matrix(const std::string& path, const double* W_colmajor);
+void write_matrix(const std::string& path, const double* W_colmajor, int n_action, int n_place);
 
 // Header `t,<name>_0,...,<name>_{n-1}`.
 std::string series_header(const std::string& name, int n);

@@ -1,15 +1,20 @@
 #include "io/h5_describe.hpp"
 
+#include "io/csv.hpp"
 #include "model/network.hpp"
 
 namespace revreplay::io {
 namespace {
 
-using model::kAction;
-using model::kPlace;
-
-constexpr const char* kCellOrder = "cell = row * 10 + col; row 0 is the north (largest y), col 0 the west (smallest x)";
-constexpr const char* kActionOrder = "action cell i prefers the heading i * 5 degrees (0 = east, anticlockwise)";
+// The orders' texts for this network's size ("row * 10", "i * 5 degrees" by default).
+std::string cell_order(const model::Params& p) {
+  return "cell = row * " + std::to_string(p.grid_n) + " + col; row 0 is the north (largest y), col 0 the west (smallest x)";
+}
+std::string action_order(const model::Params& p) {
+  std::string step;
+  append_number(step, 360.0 / p.action_count);
+  return "action cell i prefers the heading i * " + step + " degrees (0 = east, anticlockwise)";
+}
 
 std::vector<std::string> numbered(const std::string& prefix, int n) {
   std::vector<std::string> v;
@@ -54,17 +59,19 @@ const std::vector<std::string>& trace_event_codes() {
   return c;
 }
 
-void describe_matrix(H5File& f, const std::string& name, const std::string& what) {
-  describe(f, name, what + " (row i = action cell, column j = place cell)", numbered("place_", kPlace), "");
-  f.attr_strings(name, "rows", numbered("action_", kAction));
-  f.attr(name, "row_order", kActionOrder);
-  f.attr(name, "cell_order", kCellOrder);
+void describe_matrix(H5File& f, const model::Params& p, const std::string& name, const std::string& what) {
+  describe(f, name, what + " (row i = action cell, column j = place cell)", numbered("place_", model::place_count(p)), "");
+  f.attr_strings(name, "rows", numbered("action_", p.action_count));
+  f.attr(name, "row_order", action_order(p));
+  f.attr(name, "cell_order", cell_order(p));
 }
 
 }  // namespace
 
 void describe_trace_h5(H5File& f, const model::Params& p, const std::vector<std::string>& snapshot_tokens) {
   const model::Network net(p);
+  const int kPlace = net.n_place(), kAction = net.n_action();
+  const std::string kCellOrder = cell_order(p), kActionOrder = action_order(p);
   std::vector<double> x, y;
   for (int j = 0; j < kPlace; ++j) x.push_back(net.centre_x(j)), y.push_back(net.centre_y(j));
   f.attr_doubles("/", "cell_x", x);  // m: the field centre of place cell j
@@ -79,11 +86,11 @@ void describe_trace_h5(H5File& f, const model::Params& p, const std::vector<std:
     describe(f, s.name, s.description, numbered(s.prefix, kAction), s.unit);
     f.attr(s.name, "row_order", kActionOrder);
   }
-  describe_matrix(f, "weights_final", "weights W at the end");
-  describe_matrix(f, "elig_final", "eligibility e at the end");
+  describe_matrix(f, p, "weights_final", "weights W at the end");
+  describe_matrix(f, p, "elig_final", "eligibility e at the end");
   for (const std::string& tok : snapshot_tokens) {
-    describe_matrix(f, "weights_t" + tok, "weights W at the last sample <= " + tok + " s");
-    describe_matrix(f, "elig_t" + tok, "eligibility e at the last sample <= " + tok + " s");
+    describe_matrix(f, p, "weights_t" + tok, "weights W at the last sample <= " + tok + " s");
+    describe_matrix(f, p, "elig_t" + tok, "eligibility e at the last sample <= " + tok + " s");
   }
   describe(f, "events/t", "event times", {}, "s");
   describe(f, "events/name", "event names", {}, "");
@@ -92,7 +99,9 @@ void describe_trace_h5(H5File& f, const model::Params& p, const std::vector<std:
   f.attr_int("/", "n_action", kAction);
 }
 
-void describe_activity_h5(H5File& f) {
+void describe_activity_h5(H5File& f, const model::Params& p) {
+  const int kPlace = model::place_count(p), kAction = p.action_count;
+  const std::string kCellOrder = cell_order(p);
   describe(f, "t", "experiment clock of each row (robot seconds, continuing across trials)", {}, "s");
   describe(f, "trial", "trial of each row (1 = the first)", {}, "");
   describe(f, "pose", "the robot's pose", {"x", "y", "theta"}, "");

@@ -3,9 +3,10 @@
 // "description", "units" (one per column, "" for none) and, where they apply, "columns" (the
 // column names, those of the CSV it replaces), "rows" (what a row is) and "codes" (the meaning
 // of each value of a coded dataset: the phase column, the event names). The place cells' field
-// centres: activity files have the dataset /cells [100, 2] (x, y in m); trace.h5 (whose datasets
-// stay those of the CSVs) the root attributes cell_x and cell_y [100]; both "cell_order" (cell =
-// row * 10 + col, row 0 north). Numbers are written as before; only attributes are new.
+// centres: activity files have the dataset /cells [N, 2] (x, y in m); trace.h5 (whose datasets
+// stay those of the CSVs) the root attributes cell_x and cell_y [N]; both "cell_order" (cell =
+// row * n + col, row 0 north; N = n^2 = place.grid_n^2, 100 by default) and the root attributes
+// n_place and n_action (the network's size). Numbers are written as before; only attributes are new.
 #pragma once
 
 #include <string>
@@ -21,6 +22,6 @@ namespace revreplay::io {
 void describe_trace_h5(H5File& f, const model::Params& p, const std::vector<std::string>& snapshot_tokens);
 // activity/exp_<k>.h5 (revreplay run --record-activity --format hdf5): the attributes of every
 // dataset (its /cells is written by the runner), and the root's n_place and n_action.
-void describe_activity_h5(H5File& f);
+void describe_activity_h5(H5File& f, const model::Params& p);
 
 }  // namespace revreplay::io

@@ -1,5 +1,6 @@
 #include "model/network.hpp"
 
+#include "common/errors.hpp"
 #include "common/reduce.hpp"
 #include "common/vmath.hpp"
 
@@ -12,26 +13,54 @@ namespace revreplay::model {
 
 namespace {
 constexpr double kPi = std::numbers::pi;
+// The published size: kernels over the action cells are compiled for it with a constant trip
+// count (the fast path), and for any other count with a run-time one; same operations, same order.
+constexpr int kA72 = kDefaultAction;
+
+int checked_grid(const Params& p) {
+  const long syn = long(p.grid_n) * p.grid_n * p.action_count;
+  if (p.grid_n < 2 || p.grid_n > kMaxGrid || p.action_count < 4 || p.action_count > kMaxAction || syn > kMaxSynapses)
+    throw InputError("network size place.grid_n = " + std::to_string(p.grid_n) + ", action.count = " +
+                     std::to_string(p.action_count) + " is not supported: place.grid_n in [2, " + std::to_string(kMaxGrid) +
+                     "], action.count in [4, " + std::to_string(kMaxAction) + "], place.grid_n^2 x action.count <= " +
+                     std::to_string(kMaxSynapses));
+  return p.grid_n;
+}
 
 }  // namespace
 
-Network::Network(const Params& p) : p_(p) {
+Network::Network(const Params& p)
+    : p_(p), ng_(checked_grid(p)), np_(ng_ * ng_), na_(p.action_count),
+      cx_(std::size_t(ng_)), cy_(std::size_t(ng_)), angle_(std::size_t(na_)), cos_(std::size_t(na_)),
+      sin_(std::size_t(na_)), nn_(std::size_t(np_)), nb_(std::size_t(np_)), nw_(std::size_t(np_)) {
+  const int syn = np_ * na_;
+  L_.I = 0;
+  L_.D = np_;
+  L_.F = 2 * np_;
+  L_.psi = 3 * np_;
+  L_.head = 4 * np_;
   if (p_.inhibition) {
-    L_.inh = 4 * kPlace;
-    L_.head = 4 * kPlace + 1;
-    L_.e = L_.head;
-    L_.W = L_.head + kSyn;
-    L_.size = L_.head + 2 * kSyn;
+    L_.inh = 4 * np_;
+    L_.head = 4 * np_ + 1;
   }
-  for (int c = 0; c < kGrid; ++c) cx_[c] = (c - 4.5) * p_.grid_spacing;  // col 0 west
-  for (int r = 0; r < kGrid; ++r) cy_[r] = (4.5 - r) * p_.grid_spacing;  // row 0 north
-  for (int i = 0; i < kAction; ++i) {
-    angle_[i] = i * (5.0 * kPi / 180.0);
-    cos_[i] = std::cos(angle_[i]);
-    sin_[i] = std::sin(angle_[i]);
+  L_.e = L_.head;
+  L_.W = L_.head + syn;
+  L_.size = L_.head + 2 * syn;
+  // The place-field geometry follows the arena and the grid (model::geometry_scale; 1 by default).
+  spacing_ = effective_spacing(p_);
+  width_ = effective_field_width(p_);
+  const double mid = 0.5 * (ng_ - 1);  // 4.5 for the 10 x 10 grid
+  for (int c = 0; c < ng_; ++c) cx_[std::size_t(c)] = (c - mid) * spacing_;  // col 0 west
+  for (int r = 0; r < ng_; ++r) cy_[std::size_t(r)] = (mid - r) * spacing_;  // row 0 north
+  const double step_deg = 360.0 / na_;  // 5 for 72 cells
+  for (int i = 0; i < na_; ++i) {
+    angle_[std::size_t(i)] = i * (step_deg * kPi / 180.0);
+    cos_[std::size_t(i)] = std::cos(angle_[std::size_t(i)]);
+    sin_[std::size_t(i)] = std::sin(angle_[std::size_t(i)]);
   }
   // Eight-neighbour stencil, ascending index (the order of a dense row product).
-  for (int j = 0; j < kPlace; ++j) {
+  const int kGrid = ng_;
+  for (int j = 0; j < np_; ++j) {
     const int r = j / kGrid, c = j % kGrid;
     int n = 0;
     for (int dr = -1; dr <= 1; ++dr)
@@ -51,45 +80,211 @@ Network::Network(const Params& p) : p_(p) {
 }
 
 namespace {
-REVREPLAY_HOT void place_input_kernel(double px, double py, double k, double amp, const double* cx, const double* cy,
+REVREPLAY_HOT void place_input_kernel(int n, double px, double py, double k, double amp, const double* cx, const double* cy,
                                       double* out) {
-  double ex[kGrid], ey[kGrid];
+  double ex[kMaxGrid], ey[kMaxGrid];
 #pragma omp simd
-  for (int c = 0; c < kGrid; ++c) {
+  for (int c = 0; c < n; ++c) {
     const double d = px - cx[c];
     ex[c] = common::vexp(-d * d * k);
   }
 #pragma omp simd
-  for (int r = 0; r < kGrid; ++r) {
+  for (int r = 0; r < n; ++r) {
     const double d = py - cy[r];
     ey[r] = amp * common::vexp(-d * d * k);
   }
-  for (int r = 0; r < kGrid; ++r)
+  for (int r = 0; r < n; ++r)
 #pragma omp simd
-    for (int c = 0; c < kGrid; ++c) out[r * kGrid + c] = ey[r] * ex[c];
+    for (int c = 0; c < n; ++c) out[r * n + c] = ey[r] * ex[c];
 }
 }  // namespace
 
 int Network::nearest_cell(double x, double y) const {
-  // The nearest centres change at the multiples of the spacing (centres at (c - 4.5) spacing).
-  const int col = std::clamp(int(std::floor(x / p_.grid_spacing + 0.5 * kGrid)), 0, kGrid - 1);
-  const int row = std::clamp(int(std::floor(0.5 * kGrid - y / p_.grid_spacing)), 0, kGrid - 1);
-  return row * kGrid + col;
+  // The nearest centres change at the multiples of the spacing (centres at (c - (n-1)/2) spacing).
+  const int col = std::clamp(int(std::floor(x / spacing_ + 0.5 * ng_)), 0, ng_ - 1);
+  const int row = std::clamp(int(std::floor(0.5 * ng_ - y / spacing_)), 0, ng_ - 1);
+  return row * ng_ + col;
 }
 
 void Network::place_input(double px, double py, double* out) const {
-  place_input_kernel(px, py, 1.0 / (2.0 * p_.field_width * p_.field_width), p_.I_place_max, cx_.data(), cy_.data(), out);
+  place_input_kernel(ng_, px, py, 1.0 / (2.0 * width_ * width_), p_.I_place_max, cx_.data(), cy_.data(), out);
 }
 
 namespace {
-// (A file-local kernel: GCC 12 cannot call target_clones member functions from other files.)
-REVREPLAY_HOT void heading_code_kernel(double th, double inv, const double* angle, double* out) {
+// The kernels over the action cells: KA = the count known at compile time (72, the fast path),
+// or 0 (the count na at run time). Inlined into the REVREPLAY_HOT callers, which dispatch once.
+#define RR_INLINE inline __attribute__((always_inline))
+template <int KA>
+RR_INLINE int count(int na) {
+  return KA > 0 ? KA : na;
+}
+
+template <int KA>
+RR_INLINE void heading_code_body(int na, double th, double inv, const double* angle, double* out) {
+  const int A = count<KA>(na);
 #pragma omp simd
-  for (int i = 0; i < kAction; ++i) {
+  for (int i = 0; i < A; ++i) {
     double d = th - angle[i];  // in (-2pi, 2pi): wrap to (-pi, pi]
     d = d > kPi ? d - 2 * kPi : d;
     d = d <= -kPi ? d + 2 * kPi : d;
     out[i] = common::vexp(-d * d * inv);
+  }
+}
+// (A file-local kernel: GCC 12 cannot call target_clones member functions from other files.)
+REVREPLAY_HOT void heading_code_kernel(int na, double th, double inv, const double* angle, double* out) {
+  if (na == kA72) heading_code_body<kA72>(na, th, inv, angle, out);
+  else heading_code_body<0>(na, th, inv, angle, out);
+}
+
+template <int KA>
+RR_INLINE void mean_body(int na, bool clip, double c1, double off, const double* x, const int* active,
+                         const double* const* wcol, int n_active, double* scratch, double* ytilde) {
+  const int A = count<KA>(na);
+  double local[KA > 0 ? KA : 1];
+  double* acc = KA > 0 ? local : scratch;
+  for (int i = 0; i < A; ++i) acc[i] = 0.0;
+  // Four columns per pass over acc (the passes are store-bound); each element still adds the
+  // columns one at a time in their order, so the sums are the same.
+  int a = 0;
+  for (; a + 4 <= n_active; a += 4) {
+    const double x0 = x[active[a]], x1 = x[active[a + 1]], x2 = x[active[a + 2]], x3 = x[active[a + 3]];
+    const double *w0 = wcol[a], *w1 = wcol[a + 1], *w2 = wcol[a + 2], *w3 = wcol[a + 3];
+    if (clip) {
+#pragma omp simd
+      for (int i = 0; i < A; ++i)
+        acc[i] = (((acc[i] + std::max(w0[i], 0.0) * x0) + std::max(w1[i], 0.0) * x1) + std::max(w2[i], 0.0) * x2) +
+                 std::max(w3[i], 0.0) * x3;
+    } else {
+#pragma omp simd
+      for (int i = 0; i < A; ++i) acc[i] = (((acc[i] + w0[i] * x0) + w1[i] * x1) + w2[i] * x2) + w3[i] * x3;
+    }
+  }
+  for (; a < n_active; ++a) {
+    const double xj = x[active[a]];
+    const double* w = wcol[a];
+    if (clip) {
+#pragma omp simd
+      for (int i = 0; i < A; ++i) acc[i] += std::max(w[i], 0.0) * xj;
+    } else {
+#pragma omp simd
+      for (int i = 0; i < A; ++i) acc[i] += w[i] * xj;
+    }
+  }
+#pragma omp simd
+  for (int i = 0; i < A; ++i) ytilde[i] = common::vlogistic(c1 * acc[i] + off);
+}
+
+template <int KA>
+RR_INLINE void replay_body(int na, bool clip, double c1, double off, const double* T, const double* x,
+                           const int* active, const double* const* wcol, int n_active, double* scratch, double* yrep) {
+  const int A = count<KA>(na);
+  double local[KA > 0 ? KA : 1];
+  double* acc = KA > 0 ? local : scratch;
+  for (int i = 0; i < A; ++i) acc[i] = 0.0;
+  int a = 0;  // two columns per pass, in order (as mean_body)
+  for (; a + 2 <= n_active; a += 2) {
+    const int j0 = active[a], j1 = active[a + 1];
+    const double x0 = x[j0], x1 = x[j1];
+    const double *w0 = wcol[a], *w1 = wcol[a + 1];
+    const double *t0 = T + std::size_t(j0) * A, *t1 = T + std::size_t(j1) * A;
+    if (clip) {
+#pragma omp simd
+      for (int i = 0; i < A; ++i)
+        acc[i] = (acc[i] + (std::max(w0[i], 0.0) + t0[i]) * x0) + (std::max(w1[i], 0.0) + t1[i]) * x1;
+    } else {
+#pragma omp simd
+      for (int i = 0; i < A; ++i) acc[i] = (acc[i] + (w0[i] + t0[i]) * x0) + (w1[i] + t1[i]) * x1;
+    }
+  }
+  for (; a < n_active; ++a) {
+    const int j = active[a];
+    const double xj = x[j];
+    const double* w = wcol[a];
+    const double* t = T + std::size_t(j) * A;
+    if (clip) {
+#pragma omp simd
+      for (int i = 0; i < A; ++i) acc[i] += (std::max(w[i], 0.0) + t[i]) * xj;
+    } else {
+#pragma omp simd
+      for (int i = 0; i < A; ++i) acc[i] += (w[i] + t[i]) * xj;
+    }
+  }
+#pragma omp simd
+  for (int i = 0; i < A; ++i) yrep[i] = common::vlogistic(c1 * acc[i] + off);
+}
+
+// de = -e/tau_e over the slots, then g x_j into the columns of the active slotted cells.
+template <int KA>
+RR_INLINE void eligibility_body(int na, const double* e, double* de, int n_slots, double inv_tau_e, const double* x,
+                                const int* active, int n_active, const int* slot, const double* g) {
+  const int A = count<KA>(na);
+  const std::size_t n = std::size_t(n_slots) * A;
+#pragma omp simd
+  for (std::size_t k = 0; k < n; ++k) de[k] = -e[k] * inv_tau_e;
+  for (int a = 0; a < n_active; ++a) {
+    const int j = active[a];
+    const int sl = slot ? slot[j] : j;
+    if (sl < 0) continue;  // not represented (see rhs)
+    const double xj = x[j];
+    double* dej = de + std::size_t(sl) * A;
+#pragma omp simd
+    for (int i = 0; i < A; ++i) dej[i] += g[i] * xj;
+  }
+}
+
+// One column of the projected weight flow (Network::weights_rhs).
+template <int KA>
+RR_INLINE void weight_column_body(int na, double k, const double* w, const double* ej, const unsigned char* held,
+                                  double* dw) {
+  const int A = count<KA>(na);
+  if (held) {
+#pragma omp simd
+    for (int i = 0; i < A; ++i) {  // clipped at 0 (an event) until pushed up
+      const double v = k * ej[i];
+      dw[i] = (held[i] && v <= 0.0) ? 0.0 : v;
+    }
+  } else {
+#pragma omp simd
+    for (int i = 0; i < A; ++i) {
+      const double v = k * ej[i];
+      dw[i] = (w[i] <= 0.0 && v < 0.0) ? 0.0 : v;  // active constraint w >= 0
+    }
+  }
+  // w.dw and w.w in one pass, each in the fixed eight-lane order of fixed_sum (the tail of a
+  // count that is not a multiple of 8 added last, as fixed_sum does).
+  double sv[8] = {}, sw[8] = {};
+  const int blocks = A / 8;
+  for (int b = 0; b < blocks; ++b)
+#pragma omp simd
+    for (int l = 0; l < 8; ++l) {
+      sv[l] += w[b * 8 + l] * dw[b * 8 + l];
+      sw[l] += w[b * 8 + l] * w[b * 8 + l];
+    }
+  double wv = ((sv[0] + sv[1]) + (sv[2] + sv[3])) + ((sv[4] + sv[5]) + (sv[6] + sv[7]));
+  double ww = ((sw[0] + sw[1]) + (sw[2] + sw[3])) + ((sw[4] + sw[5]) + (sw[6] + sw[7]));
+  if (A % 8 != 0) {
+    double tv = 0, tw = 0;
+    for (int i = blocks * 8; i < A; ++i) {
+      tv += w[i] * dw[i];
+      tw += w[i] * w[i];
+    }
+    wv += tv;
+    ww += tw;
+  }
+  double c = ww > 0.0 ? wv / ww : 0.0;
+  if (!(ww >= DBL_MIN && ww <= DBL_MAX) || !std::isfinite(wv)) {
+    // Squares that overflow or underflow (a weights file of 1e200s): the same projection on w / max|w|.
+    const double m = *std::max_element(w, w + A);  // w >= 0 under l2_clip
+    if (m > 0.0 && std::isfinite(m)) {
+      const double inv = 1.0 / m;
+      const double sv2 = common::fixed_sum(A, [&](int i) { return (w[i] * inv) * dw[i]; });
+      const double sw2 = common::fixed_sum(A, [&](int i) { return (w[i] * inv) * (w[i] * inv); });
+      c = sw2 > 0.0 ? sv2 / sw2 * inv : 0.0;
+    }
+  }
+  if (ww > 0.0 || c != 0.0) {
+#pragma omp simd
+    for (int i = 0; i < A; ++i) dw[i] -= c * w[i];
   }
 }
 }  // namespace
@@ -97,12 +292,12 @@ REVREPLAY_HOT void heading_code_kernel(double th, double inv, const double* angl
 void Network::heading_code(double theta, double* out) const {
   double th = std::fmod(theta, 2 * kPi);
   if (th < 0) th += 2 * kPi;
-  heading_code_kernel(th, 1.0 / code_den_, angle_.data(), out);
+  heading_code_kernel(na_, th, 1.0 / code_den_, angle_.data(), out);
 }
 
 void Network::rate(const double* I, double* x) const {
 #pragma omp simd
-  for (int j = 0; j < kPlace; ++j)
+  for (int j = 0; j < np_; ++j)
     x[j] = std::clamp(p_.alpha * (I[j] - p_.epsilon), 0.0, p_.rate_max);
 }
 
@@ -113,99 +308,46 @@ double Network::sigmoid_arg(double wx) const {
 
 int Network::collect_active(const double* x, Workspace& ws) const {
   int n = 0;
-  for (int j = 0; j < kPlace; ++j)
-    if (x[j] > 0.0) ws.active[n++] = j;
+  for (int j = 0; j < np_; ++j)
+    if (x[j] > 0.0) ws.active[std::size_t(n++)] = j;
   ws.n_active = n;
   return n;
 }
 
 void Network::action_mean(const double* W, const double* x, Workspace& ws, double* ytilde) const {
-  for (int a = 0; a < ws.n_active; ++a) ws.wcol[a] = W + std::size_t(ws.active[a]) * kAction;
+  for (int a = 0; a < ws.n_active; ++a) ws.wcol[std::size_t(a)] = W + std::size_t(ws.active[std::size_t(a)]) * na_;
   action_mean_cols(x, ws, ytilde);
 }
 
 void Network::action_replay(const double* W, const double* T, const double* x, Workspace& ws,
                             double* yrep) const {
-  for (int a = 0; a < ws.n_active; ++a) ws.wcol[a] = W + std::size_t(ws.active[a]) * kAction;
+  for (int a = 0; a < ws.n_active; ++a) ws.wcol[std::size_t(a)] = W + std::size_t(ws.active[std::size_t(a)]) * na_;
   action_replay_cols(T, x, ws, yrep);
 }
 
-void Network::action_mean_cols(const double* x, const Workspace& ws, double* ytilde) const {
-  double acc[kAction] = {};
+void Network::action_mean_cols(const double* x, Workspace& ws, double* ytilde) const {
   const bool clip = p_.weight_norm == WeightNorm::l2_clip;
-  // Four columns per pass over acc (the passes are store-bound); each element still adds the
-  // columns one at a time in their order, so the sums are the same.
-  int a = 0;
-  for (; a + 4 <= ws.n_active; a += 4) {
-    const double x0 = x[ws.active[a]], x1 = x[ws.active[a + 1]], x2 = x[ws.active[a + 2]], x3 = x[ws.active[a + 3]];
-    const double *w0 = ws.wcol[a], *w1 = ws.wcol[a + 1], *w2 = ws.wcol[a + 2], *w3 = ws.wcol[a + 3];
-    if (clip) {
-#pragma omp simd
-      for (int i = 0; i < kAction; ++i)
-        acc[i] = (((acc[i] + std::max(w0[i], 0.0) * x0) + std::max(w1[i], 0.0) * x1) + std::max(w2[i], 0.0) * x2) +
-                 std::max(w3[i], 0.0) * x3;
-    } else {
-#pragma omp simd
-      for (int i = 0; i < kAction; ++i) acc[i] = (((acc[i] + w0[i] * x0) + w1[i] * x1) + w2[i] * x2) + w3[i] * x3;
-    }
-  }
-  for (; a < ws.n_active; ++a) {
-    const double xj = x[ws.active[a]];
-    const double* w = ws.wcol[a];
-    if (clip) {
-#pragma omp simd
-      for (int i = 0; i < kAction; ++i) acc[i] += std::max(w[i], 0.0) * xj;
-    } else {
-#pragma omp simd
-      for (int i = 0; i < kAction; ++i) acc[i] += w[i] * xj;
-    }
-  }
   const double c1 = p_.c1, off = p_.sigmoid == Sigmoid::midpoint ? -p_.c1 * p_.c2 : p_.c2;
-#pragma omp simd
-  for (int i = 0; i < kAction; ++i) ytilde[i] = common::vlogistic(c1 * acc[i] + off);
+  if (na_ == kA72)
+    mean_body<kA72>(na_, clip, c1, off, x, ws.active.data(), ws.wcol.data(), ws.n_active, ws.acc.data(), ytilde);
+  else
+    mean_body<0>(na_, clip, c1, off, x, ws.active.data(), ws.wcol.data(), ws.n_active, ws.acc.data(), ytilde);
 }
 
-void Network::action_replay_cols(const double* T, const double* x, const Workspace& ws, double* yrep) const {
-  double acc[kAction] = {};
+void Network::action_replay_cols(const double* T, const double* x, Workspace& ws, double* yrep) const {
   const bool clip = p_.weight_norm == WeightNorm::l2_clip;
-  int a = 0;  // two columns per pass, in order (as action_mean_cols)
-  for (; a + 2 <= ws.n_active; a += 2) {
-    const int j0 = ws.active[a], j1 = ws.active[a + 1];
-    const double x0 = x[j0], x1 = x[j1];
-    const double *w0 = ws.wcol[a], *w1 = ws.wcol[a + 1];
-    const double *t0 = T + std::size_t(j0) * kAction, *t1 = T + std::size_t(j1) * kAction;
-    if (clip) {
-#pragma omp simd
-      for (int i = 0; i < kAction; ++i)
-        acc[i] = (acc[i] + (std::max(w0[i], 0.0) + t0[i]) * x0) + (std::max(w1[i], 0.0) + t1[i]) * x1;
-    } else {
-#pragma omp simd
-      for (int i = 0; i < kAction; ++i) acc[i] = (acc[i] + (w0[i] + t0[i]) * x0) + (w1[i] + t1[i]) * x1;
-    }
-  }
-  for (; a < ws.n_active; ++a) {
-    const int j = ws.active[a];
-    const double xj = x[j];
-    const double* w = ws.wcol[a];
-    const double* t = T + std::size_t(j) * kAction;
-    if (clip) {
-#pragma omp simd
-      for (int i = 0; i < kAction; ++i) acc[i] += (std::max(w[i], 0.0) + t[i]) * xj;
-    } else {
-#pragma omp simd
-      for (int i = 0; i < kAction; ++i) acc[i] += (w[i] + t[i]) * xj;
-    }
-  }
   const double c1 = p_.c1, off = p_.sigmoid == Sigmoid::midpoint ? -p_.c1 * p_.c2 : p_.c2;
-#pragma omp simd
-  for (int i = 0; i < kAction; ++i) yrep[i] = common::vlogistic(c1 * acc[i] + off);
+  if (na_ == kA72)
+    replay_body<kA72>(na_, clip, c1, off, T, x, ws.active.data(), ws.wcol.data(), ws.n_active, ws.acc.data(), yrep);
+  else
+    replay_body<0>(na_, clip, c1, off, T, x, ws.active.data(), ws.wcol.data(), ws.n_active, ws.acc.data(), yrep);
 }
 
 void Network::population_vector(const double* y, double& angle, double& magnitude) const {
   double s = 0, c = 0;
-  for (int i = 0; i < kAction; ++i) {
-    s += y[i] * sin_[i];
-    c += y[i] * cos_[i];
+  for (int i = 0; i < na_; ++i) {
+    s += y[i] * sin_[std::size_t(i)];
+    c += y[i] * cos_[std::size_t(i)];
   }
   angle = std::atan2(s, c);
   if (angle < 0) angle += 2 * kPi;
@@ -214,17 +356,17 @@ void Network::population_vector(const double* y, double& angle, double& magnitud
 
 void Network::initial_state(double* s, const double* W0) const {
   std::fill(s, s + L_.size, 0.0);
-  for (int j = 0; j < kPlace; ++j) {
+  for (int j = 0; j < np_; ++j) {
     s[L_.I + j] = 0.0;
     s[L_.D + j] = 1.0;
     s[L_.F + j] = p_.U;
     s[L_.psi + j] = p_.psi_ss;
   }
-  std::copy(W0, W0 + kSyn, s + L_.W);
+  std::copy(W0, W0 + n_syn(), s + L_.W);
 }
 
 void Network::clamp_bounds(double* s) const {
-  for (int k = 0; k < kPlace; ++k) {
+  for (int k = 0; k < np_; ++k) {
     s[L_.psi + k] = std::min(s[L_.psi + k], p_.psi_max);
     s[L_.D + k] = std::clamp(s[L_.D + k], 0.0, 1.0);
     s[L_.F + k] = std::clamp(s[L_.F + k], 0.0, 1.0);
@@ -232,7 +374,8 @@ void Network::clamp_bounds(double* s) const {
 }
 
 void Network::normalise_weights(double* W, bool initial) const {
-  for (int j = 0; j < kPlace; ++j) {
+  const int kAction = na_;
+  for (int j = 0; j < np_; ++j) {
     double* w = W + std::size_t(j) * kAction;
     if (p_.weight_norm == WeightNorm::l2_clip) {
       double n2 = 0;
@@ -255,7 +398,7 @@ void Network::normalise_weights(double* W, bool initial) const {
 
 ColumnMap Network::full_columns(const double* frozen_W) const {
   ColumnMap c;
-  c.n = kPlace;
+  c.n = np_;
   c.e = L_.e;
   c.W = frozen_W ? -1 : L_.W;
   c.W_const = frozen_W;
@@ -268,7 +411,7 @@ void Network::rhs(const double* s, double* out, const Drive& dr, Workspace& ws, 
 
 void Network::rhs(const double* s, double* out, const Drive& dr, Workspace& ws, const ColumnMap& cols) const {
   if (dr.frozen) {
-    std::fill(out, out + cols.e + std::size_t(cols.n) * kAction, 0.0);
+    std::fill(out, out + cols.e + std::size_t(cols.n) * na_, 0.0);
   } else {
     if (cols.D >= 0) compact_place_rhs(s, out, dr, ws, cols);
     else place_cells_rhs(s, out, dr, ws);
@@ -278,9 +421,10 @@ void Network::rhs(const double* s, double* out, const Drive& dr, Workspace& ws, 
   if (cols.W >= 0) weights_rhs(s, out, dr, cols);
 }
 
-// tau_I dI/dt, dD/dt, dF/dt, dpsi/dt (and the inhibition) for all 100 cells; leaves the rates in ws.x.
+// tau_I dI/dt, dD/dt, dF/dt, dpsi/dt (and the inhibition) for all N cells; leaves the rates in ws.x.
 void Network::place_cells_rhs(const double* s, double* out, const Drive& dr, Workspace& ws) const {
   const Params& p = p_;
+  const int kPlace = np_;
   const double* I = s + L_.I;
   const double* D = s + L_.D;
   const double* F = s + L_.F;
@@ -291,20 +435,25 @@ void Network::place_cells_rhs(const double* s, double* out, const Drive& dr, Wor
   double* dpsi = out + L_.psi;
   rate(I, ws.x.data());
   const double* x = ws.x.data();
-  for (int k = 0; k < kPlace; ++k) ws.xdf[k] = x[k] * D[k] * F[k];
+  double* xdf = ws.xdf.data();
+  double* syn = ws.syn.data();
+  for (int k = 0; k < kPlace; ++k) xdf[k] = x[k] * D[k] * F[k];
   if (dr.lambda != 0.0) {
     for (int j = 0; j < kPlace; ++j) {
       double acc = 0;
-      for (int m = 0; m < nn_[j]; ++m) acc += nw_[j][m] * ws.xdf[nb_[j][m]];
-      ws.syn[j] = dr.lambda * acc;
+      const int nn = nn_[std::size_t(j)];
+      const auto& nb = nb_[std::size_t(j)];
+      const auto& nw = nw_[std::size_t(j)];
+      for (int m = 0; m < nn; ++m) acc += nw[std::size_t(m)] * xdf[nb[std::size_t(m)]];
+      syn[j] = dr.lambda * acc;
     }
   } else {
-    ws.syn.fill(0.0);
+    std::fill(syn, syn + kPlace, 0.0);
   }
   const double inh = L_.inh >= 0 ? s[L_.inh] : 0.0;
   const double inv_tau_I = 1.0 / p.tau_I;
   for (int j = 0; j < kPlace; ++j)
-    dI[j] = (-I[j] + std::min(psi[j], p.psi_max) * ws.syn[j] + dr.place_input[j] - inh) * inv_tau_I;
+    dI[j] = (-I[j] + std::min(psi[j], p.psi_max) * syn[j] + dr.place_input[j] - inh) * inv_tau_I;
   if (L_.inh >= 0) {
     double sx = 0;
     for (int k = 0; k < kPlace; ++k) sx += x[k];
@@ -312,7 +461,7 @@ void Network::place_cells_rhs(const double* s, double* out, const Drive& dr, Wor
   }
 #pragma omp simd
   for (int k = 0; k < kPlace; ++k) {
-    dD[k] = (1.0 - D[k]) / p.tau_D - ws.xdf[k];
+    dD[k] = (1.0 - D[k]) / p.tau_D - xdf[k];
     dF[k] = (p.U - F[k]) / p.tau_F + p.U * (1.0 - F[k]) * x[k];
     dpsi[k] = psi_drive(psi[k], x[k]);
   }
@@ -325,6 +474,7 @@ void Network::place_cells_rhs(const double* s, double* out, const Drive& dr, Wor
 void Network::compact_place_rhs(const double* s, double* out, const Drive& dr, Workspace& ws,
                                 const ColumnMap& cols) const {
   const Params& p = p_;
+  const int kPlace = np_;
   const double* I = s + L_.I;
   double* dI = out + L_.I;
   rate(I, ws.x.data());
@@ -354,55 +504,49 @@ void Network::compact_place_rhs(const double* s, double* out, const Drive& dr, W
 
 // The active cells, their weight columns, y~ and the postsynaptic factor g of the eligibility.
 void Network::action_factor(const double* s, const Drive& dr, Workspace& ws, const ColumnMap& cols) const {
+  const int kAction = na_;
   const double* x = ws.x.data();
   collect_active(x, ws);
   for (int a = 0; a < ws.n_active; ++a) {
-    const int j = ws.active[a];
+    const int j = ws.active[std::size_t(a)];
     const int sl = cols.slot_of(j);
-    ws.wcol[a] = (cols.W >= 0 && sl >= 0) ? s + cols.W + std::size_t(sl) * kAction
-                                         : cols.W_const + std::size_t(j) * kAction;
+    ws.wcol[std::size_t(a)] = (cols.W >= 0 && sl >= 0) ? s + cols.W + std::size_t(sl) * kAction
+                                                       : cols.W_const + std::size_t(j) * kAction;
   }
   action_mean_cols(x, ws, ws.ytilde.data());
   const double* yt = ws.ytilde.data();
+  double* g = ws.g.data();
   switch (dr.rule) {
     case Rule::explore:
-      for (int i = 0; i < kAction; ++i) ws.g[i] = (dr.y[i] - yt[i]) * yt[i] * (1.0 - yt[i]);
+      for (int i = 0; i < kAction; ++i) g[i] = (dr.y[i] - yt[i]) * yt[i] * (1.0 - yt[i]);
       break;
     case Rule::replay_absolute:
       action_replay_cols(dr.tag, x, ws, ws.yrep.data());
-      for (int i = 0; i < kAction; ++i) ws.g[i] = ws.yrep[i] * yt[i] * (1.0 - yt[i]);
+      for (int i = 0; i < kAction; ++i) g[i] = ws.yrep[std::size_t(i)] * yt[i] * (1.0 - yt[i]);
       break;
     case Rule::replay_difference:
       action_replay_cols(dr.tag, x, ws, ws.yrep.data());
-      for (int i = 0; i < kAction; ++i) ws.g[i] = (ws.yrep[i] - yt[i]) * yt[i] * (1.0 - yt[i]);
+      for (int i = 0; i < kAction; ++i) g[i] = (ws.yrep[std::size_t(i)] - yt[i]) * yt[i] * (1.0 - yt[i]);
       break;
   }
 }
 
 // de_ij/dt = -e_ij/tau_e + g_i x_j over the slots.
 void Network::eligibility_rhs(const double* s, double* out, Workspace& ws, const ColumnMap& cols) const {
-  const double* e = s + cols.e;
-  double* de = out + cols.e;
-  const double* x = ws.x.data();
   const double inv_tau_e = 1.0 / p_.tau_e;
-  const std::size_t n = std::size_t(cols.n) * kAction;
-#pragma omp simd
-  for (std::size_t k = 0; k < n; ++k) de[k] = -e[k] * inv_tau_e;
-  for (int a = 0; a < ws.n_active; ++a) {
-    const int j = ws.active[a];
-    const int sl = cols.slot_of(j);
-    if (sl < 0) continue;  // not represented (see rhs)
-    const double xj = x[j];
-    double* dej = de + std::size_t(sl) * kAction;
-#pragma omp simd
-    for (int i = 0; i < kAction; ++i) dej[i] += ws.g[i] * xj;
-  }
+  if (na_ == kA72)
+    eligibility_body<kA72>(na_, s + cols.e, out + cols.e, cols.n, inv_tau_e, ws.x.data(), ws.active.data(), ws.n_active,
+                           cols.slot, ws.g.data());
+  else
+    eligibility_body<0>(na_, s + cols.e, out + cols.e, cols.n, inv_tau_e, ws.x.data(), ws.active.data(), ws.n_active,
+                        cols.slot, ws.g.data());
 }
 
 // dW/dt = eta/sigma^2 R e, projected onto {w >= 0, |w_:j| fixed} (l2_clip), which is the dt -> 0
 // limit of the published clip-and-normalise after every update; l1_initial: unconstrained.
 void Network::weights_rhs(const double* s, double* out, const Drive& dr, const ColumnMap& cols) const {
   const Params& p = p_;
+  const int kAction = na_;
   const double* e = s + cols.e;
   const double* W = s + cols.W;
   double* dW = out + cols.W;
@@ -422,45 +566,8 @@ void Network::weights_rhs(const double* s, double* out, const Drive& dr, const C
     const double* ej = e + std::size_t(sl) * kAction;
     double* dw = dW + std::size_t(sl) * kAction;
     const unsigned char* held = dr.w_clipped ? dr.w_clipped + std::size_t(cols.cell_of(sl)) * kAction : nullptr;
-    if (held) {
-#pragma omp simd
-      for (int i = 0; i < kAction; ++i) {  // clipped at 0 (an event) until pushed up
-        const double v = k * ej[i];
-        dw[i] = (held[i] && v <= 0.0) ? 0.0 : v;
-      }
-    } else {
-#pragma omp simd
-      for (int i = 0; i < kAction; ++i) {
-        const double v = k * ej[i];
-        dw[i] = (w[i] <= 0.0 && v < 0.0) ? 0.0 : v;  // active constraint w >= 0
-      }
-    }
-    // w.dw and w.w in one pass, each in the fixed eight-lane order of fixed_sum.
-    static_assert(kAction % 8 == 0, "no tail");
-    double sv[8] = {}, sw[8] = {};
-    for (int b = 0; b < kAction / 8; ++b)
-#pragma omp simd
-      for (int l = 0; l < 8; ++l) {
-        sv[l] += w[b * 8 + l] * dw[b * 8 + l];
-        sw[l] += w[b * 8 + l] * w[b * 8 + l];
-      }
-    const double wv = ((sv[0] + sv[1]) + (sv[2] + sv[3])) + ((sv[4] + sv[5]) + (sv[6] + sv[7]));
-    const double ww = ((sw[0] + sw[1]) + (sw[2] + sw[3])) + ((sw[4] + sw[5]) + (sw[6] + sw[7]));
-    double c = ww > 0.0 ? wv / ww : 0.0;
-    if (!(ww >= DBL_MIN && ww <= DBL_MAX) || !std::isfinite(wv)) {
-      // Squares that overflow or underflow (a weights file of 1e200s): the same projection on w / max|w|.
-      const double m = *std::max_element(w, w + kAction);  // w >= 0 under l2_clip
-      if (m > 0.0 && std::isfinite(m)) {
-        const double inv = 1.0 / m;
-        const double sv2 = common::fixed_sum(kAction, [&](int i) { return (w[i] * inv) * dw[i]; });
-        const double sw2 = common::fixed_sum(kAction, [&](int i) { return (w[i] * inv) * (w[i] * inv); });
-        c = sw2 > 0.0 ? sv2 / sw2 * inv : 0.0;
-      }
-    }
-    if (ww > 0.0 || c != 0.0) {
-#pragma omp simd
-      for (int i = 0; i < kAction; ++i) dw[i] -= c * w[i];
-    }
+    if (na_ == kA72) weight_column_body<kA72>(na_, k, w, ej, held, dw);
+    else weight_column_body<0>(na_, k, w, ej, held, dw);
   }
 }
 
@@ -473,7 +580,8 @@ void Network::jacobian_diagonal(const double* s, const Drive& dr, Workspace& ws,
   // The dominant diagonal terms: linear decays and the rate-dependent STP terms. The recurrent
   // self-coupling is zero (no self-connections) and the weight block has no diagonal decay.
   const Params& p = p_;
-  const std::size_t n = std::size_t(cols.W >= 0 ? cols.W : cols.e) + std::size_t(cols.n) * kAction;
+  const int kPlace = np_;
+  const std::size_t n = std::size_t(cols.W >= 0 ? cols.W : cols.e) + std::size_t(cols.n) * na_;
   std::fill(diag, diag + n, 0.0);
   if (dr.frozen) return;
   rate(s + L_.I, ws.x.data());
@@ -486,7 +594,7 @@ void Network::jacobian_diagonal(const double* s, const Drive& dr, Workspace& ws,
       diag[cols.F + sl] = -1.0 / p.tau_F - p.U * xk;
       diag[cols.psi + sl] = -1.0 / p.tau_psi;
     }
-    std::fill(diag + cols.e, diag + cols.e + std::size_t(cols.n) * kAction, -1.0 / p.tau_e);
+    std::fill(diag + cols.e, diag + cols.e + std::size_t(cols.n) * na_, -1.0 / p.tau_e);
     return;
   }
   const double* F = s + L_.F;
@@ -497,7 +605,7 @@ void Network::jacobian_diagonal(const double* s, const Drive& dr, Workspace& ws,
     diag[L_.psi + j] = -1.0 / p.tau_psi;
   }
   if (L_.inh >= 0) diag[L_.inh] = -1.0 / p.tau_inh;
-  std::fill(diag + cols.e, diag + cols.e + std::size_t(cols.n) * kAction, -1.0 / p.tau_e);
+  std::fill(diag + cols.e, diag + cols.e + std::size_t(cols.n) * na_, -1.0 / p.tau_e);
 }
 
 }  // namespace revreplay::model

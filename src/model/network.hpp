@@ -27,18 +27,19 @@
 
 namespace revreplay::model {
 
-// Offsets of the named blocks in the state vector. Matrices (72 x 100) are column-major: the
-// 72 synapses of place cell j are contiguous, so work on active place cells touches whole columns.
+// Offsets of the named blocks in the state vector, for N place cells and A action cells (100 and
+// 72 by default). Matrices (A x N) are column-major: the A synapses of place cell j are
+// contiguous, so work on active place cells touches whole columns.
 struct Layout {
-  int I = 0;                      // (100) A, place-cell activity
-  int D = kPlace;                 // (100) 1, short-term depression
-  int F = 2 * kPlace;             // (100) 1, short-term facilitation
-  int psi = 3 * kPlace;           // (100) 1, intrinsic plasticity
-  int inh = -1;                   // (1)   A, global inhibition (only if enabled)
-  int e = 4 * kPlace;             // (72 x 100) eligibility trace
-  int W = 4 * kPlace + kSyn;      // (72 x 100) place->action weights
-  int size = 4 * kPlace + 2 * kSyn;
-  int head = 4 * kPlace;          // length of the place-cell block before e
+  int I = 0;      // (N) A, place-cell activity
+  int D = 0;      // (N) 1, short-term depression
+  int F = 0;      // (N) 1, short-term facilitation
+  int psi = 0;    // (N) 1, intrinsic plasticity
+  int inh = -1;   // (1) A, global inhibition (only if enabled)
+  int e = 0;      // (A x N) eligibility trace
+  int W = 0;      // (A x N) place->action weights
+  int size = 0;
+  int head = 0;   // length of the place-cell block before e
 };
 
 // What the rule driving the eligibility is during a segment.
@@ -50,9 +51,9 @@ enum class Rule {
 
 // Inputs of the right-hand side over one smooth segment, at one time t (filled by the caller).
 struct Drive {
-  const double* place_input = nullptr;  // (100) A, P(t) entering dI/dt (may be all zero)
-  const double* y = nullptr;            // (72) action values for Rule::explore
-  const double* tag = nullptr;          // (72 x 100) frozen tag T for the replay rules
+  const double* place_input = nullptr;  // (N) A, P(t) entering dI/dt (may be all zero)
+  const double* y = nullptr;            // (A) action values for Rule::explore
+  const double* tag = nullptr;          // (A x N) frozen tag T for the replay rules
   double lambda = 0;                    // recurrent gate
   double reward = 0;                    // R: dW/dt = eta/sigma^2 R e
   Rule rule = Rule::explore;
@@ -60,26 +61,26 @@ struct Drive {
   // Cells held at psi_max (dpsi = 0) by an event-located cap (CVODE); nullptr: the projected
   // flow's local rule (dpsi = 0 where psi >= psi_max and the drive is positive).
   const unsigned char* psi_capped = nullptr;
-  // Weights clipped at 0 by an event (CVODE; 72 x 100): held (dw = 0) until their push turns
+  // Weights clipped at 0 by an event (CVODE; A x N): held (dw = 0) until their push turns
   // positive; nullptr: the local rule (dw = 0 where w <= 0 and the push is negative).
   const unsigned char* w_clipped = nullptr;
 };
 
-// Which synapse columns (the 72 synapses of one place cell) a state vector holds, and where.
-// The full layout holds all 100 in cell order (e at Layout::e, W at Layout::W). An active-set
+// Which synapse columns (the A synapses of one place cell) a state vector holds, and where.
+// The full layout holds all N in cell order (e at Layout::e, W at Layout::W). An active-set
 // state (CVODE) holds only a few "slots": the columns of cells that fire or may fire; the other
 // columns evolve in closed form outside the state (sim/active_set_engine.cpp).
 //
 // Without recurrent input (lambda = 0) a silent cell's D, F and psi do not affect anything either,
-// so the place-cell block can be compact too: I of all 100 cells, the inhibition, then D, F and
+// so the place-cell block can be compact too: I of all N cells, the inhibition, then D, F and
 // psi of the slotted cells only (`D >= 0`). With lambda != 0 the block is the full one.
 struct ColumnMap {
-  int n = kPlace;                   // slots
+  int n = 0;                        // slots
   const int* cell = nullptr;        // slot -> place cell (nullptr: identity)
   const int* slot = nullptr;        // place cell -> slot, or -1 (nullptr: identity)
-  int e = -1;                       // offset of the e slots (72 values each) in the state
+  int e = -1;                       // offset of the e slots (A values each) in the state
   int W = -1;                       // offset of the W slots, or -1: W is not in the state
-  const double* W_const = nullptr;  // column-major 72 x 100: the weights of cells without a W slot
+  const double* W_const = nullptr;  // column-major A x N: the weights of cells without a W slot
   // Compact place-cell block (lambda = 0 only): offsets of the slots' D, F, psi (n each) and of
   // the inhibition (-1: none); D = -1: the full block of Layout.
   int D = -1, F = -1, psi = -1, inh = -1;
@@ -87,16 +88,23 @@ struct ColumnMap {
   int slot_of(int j) const { return slot ? slot[j] : j; }
 };
 
-// Scratch space for one right-hand-side evaluation (one per integrator; not shared).
+// Scratch space for one right-hand-side evaluation (one per integrator; not shared), sized at
+// construction (Network::workspace()): nothing is allocated in a right-hand side.
 struct Workspace {
-  std::array<double, kPlace> x{};       // Hz, rates
-  std::array<double, kPlace> xdf{};     // x D F
-  std::array<double, kPlace> syn{};     // recurrent input
-  std::array<double, kAction> ytilde{}; // y~
-  std::array<double, kAction> yrep{};   // y_replay
-  std::array<double, kAction> g{};      // postsynaptic factor of the eligibility
-  std::array<int, kPlace> active{};     // indices of place cells with x > 0
-  std::array<const double*, kPlace> wcol{};  // their weight columns
+  Workspace() = default;
+  Workspace(int n_place, int n_action)
+      : x(std::size_t(n_place)), xdf(std::size_t(n_place)), syn(std::size_t(n_place)),
+        ytilde(std::size_t(n_action)), yrep(std::size_t(n_action)), g(std::size_t(n_action)),
+        acc(std::size_t(n_action)), active(std::size_t(n_place)), wcol(std::size_t(n_place)) {}
+  std::vector<double> x;       // Hz, rates
+  std::vector<double> xdf;     // x D F
+  std::vector<double> syn;     // recurrent input
+  std::vector<double> ytilde;  // y~
+  std::vector<double> yrep;    // y_replay
+  std::vector<double> g;       // postsynaptic factor of the eligibility
+  std::vector<double> acc;     // scratch of the action sums (size-generic kernels)
+  std::vector<int> active;     // indices of place cells with x > 0
+  std::vector<const double*> wcol;  // their weight columns
   int n_active = 0;
 };
 
@@ -107,20 +115,31 @@ class Network {
   const Params& params() const { return p_; }
   const Layout& layout() const { return L_; }
   int size() const { return L_.size; }
+  // The size: N = n_grid()^2 place cells, A action cells, N A synapses.
+  int n_grid() const { return ng_; }
+  int n_place() const { return np_; }
+  int n_action() const { return na_; }
+  int n_syn() const { return np_ * na_; }
+  // A workspace of this network's size.
+  Workspace workspace() const { return Workspace(np_, na_); }
+  // Effective grid spacing and field width (m): the parameters times model::geometry_scale.
+  double spacing() const { return spacing_; }
+  double field_width() const { return width_; }
 
-  // Place-field centre of cell k (k = row*10 + col, row 0 north at y = +0.9, col 0 west).
-  double centre_x(int k) const { return cx_[k % kGrid]; }
-  double centre_y(int k) const { return cy_[k / kGrid]; }
+  // Place-field centre of cell k (k = row*n + col, row 0 north, col 0 west; the centres are
+  // (c - (n-1)/2) spacing(): +-0.9 m by default).
+  double centre_x(int k) const { return cx_[std::size_t(k % ng_)]; }
+  double centre_y(int k) const { return cy_[std::size_t(k / ng_)]; }
   // The cell whose field centre is nearest to (x, y); a tie goes to the eastern / southern cell.
   int nearest_cell(double x, double y) const;
-  // Heading coded by action cell i (rad), 5 degrees apart.
-  double action_angle(int i) const { return angle_[i]; }
+  // Heading coded by action cell i (rad), 360/A degrees apart (5 by default).
+  double action_angle(int i) const { return angle_[std::size_t(i)]; }
   // Recurrent stencil: neighbours of cell j and the weights w^place_jk.
-  int n_neighbours(int j) const { return nn_[j]; }
-  int neighbour(int j, int m) const { return nb_[j][m]; }
-  double neighbour_weight(int j, int m) const { return nw_[j][m]; }
+  int n_neighbours(int j) const { return nn_[std::size_t(j)]; }
+  int neighbour(int j, int m) const { return nb_[std::size_t(j)][std::size_t(m)]; }
+  double neighbour_weight(int j, int m) const { return nw_[std::size_t(j)][std::size_t(m)]; }
 
-  // I^place_j = I_max exp(-|p - c_j|^2 / (2 d^2)), separable: 20 exps for 100 cells. (A)
+  // I^place_j = I_max exp(-|p - c_j|^2 / (2 d^2)), separable: 2n exps for n^2 cells. (A)
   void place_input(double px, double py, double* out) const;
   // Heading code y_i = exp(-wrap(theta - theta_i)^2 / w), w = theta_d^2 or 2 theta_d^2; also
   // the random-walk code when centred on theta_random_walk (paper eq. random walk, y_max = 1).
@@ -135,16 +154,16 @@ class Network {
 
   // Indices of the cells with x > 0 into ws.active; returns the count.
   int collect_active(const double* x, Workspace& ws) const;
-  // y~ = sigmoid(c1 (W x - c2)) using only active columns; W is column-major 72 x 100.
+  // y~ = sigmoid(c1 (W x - c2)) using only active columns; W is column-major A x N.
   // With weight_norm = l2_clip negative weights (integration round-off) are read as 0.
   void action_mean(const double* W, const double* x, Workspace& ws, double* ytilde) const;
   // y_replay = sigmoid(c1 ((W + T) x - c2)).
   void action_replay(const double* W, const double* T, const double* x, Workspace& ws,
                      double* yrep) const;
   // The same with the active cells' weight columns already in ws.wcol.
-  REVREPLAY_HOT void action_mean_cols(const double* x, const Workspace& ws, double* ytilde) const;
-  REVREPLAY_HOT void action_replay_cols(const double* T, const double* x, const Workspace& ws, double* yrep) const;
-  // Population vector (angle, magnitude) of 72 action values (paper eqs. theta_target, m).
+  REVREPLAY_HOT void action_mean_cols(const double* x, Workspace& ws, double* ytilde) const;
+  REVREPLAY_HOT void action_replay_cols(const double* T, const double* x, Workspace& ws, double* yrep) const;
+  // Population vector (angle, magnitude) of the A action values (paper eqs. theta_target, m).
   void population_vector(const double* y, double& angle, double& magnitude) const;
 
   // Initial state: I = 0, D = 1, F = U, psi = psi_ss, e = 0, W as given (column-major).
@@ -164,7 +183,7 @@ class Network {
   // layout().head values). A cell that fires without a slot contributes to y~ through
   // cols.W_const; its own eligibility is not represented (the caller keeps such cells slotted).
   void rhs(const double* state, double* out, const Drive& drive, Workspace& ws, const ColumnMap& cols) const;
-  // The full layout as a ColumnMap (all 100 columns; W in the state unless frozen_W is given).
+  // The full layout as a ColumnMap (all N columns; W in the state unless frozen_W is given).
   ColumnMap full_columns(const double* frozen_W = nullptr) const;
 
   // Diagonal of the Jacobian (for the Jacobi preconditioner), approximated per block.
@@ -174,12 +193,14 @@ class Network {
 
  private:
   Params p_;
+  int ng_, np_, na_;  // grid side, place cells, action cells
   Layout L_;
-  std::array<double, kGrid> cx_{}, cy_{};
-  std::array<double, kAction> angle_{}, cos_{}, sin_{};
-  std::array<int, kPlace> nn_{};
-  std::array<std::array<int, 8>, kPlace> nb_{};
-  std::array<std::array<double, 8>, kPlace> nw_{};
+  double spacing_ = 0, width_ = 0;  // effective grid spacing and field width (m)
+  std::vector<double> cx_, cy_;
+  std::vector<double> angle_, cos_, sin_;
+  std::vector<int> nn_;
+  std::vector<std::array<int, 8>> nb_;
+  std::vector<std::array<double, 8>> nw_;
   double code_den_ = 0;  // theta_d^2 or 2 theta_d^2 (rad^2)
 
   // Stages of rhs().

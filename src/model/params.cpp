@@ -61,9 +61,11 @@ std::vector<ParamSpec> build_table() {
       real(&P::epsilon, "place.epsilon", 2.0, "A", -1e4, 1e4, false, "rate threshold epsilon"),
       real(&P::tau_I, "place.tau_I", 0.05, "s", 0, 1e3, true, "time constant of the place-cell activity I"),
       real(&P::I_place_max, "place.I_max", 50.0, "A", 0, 1e5, false, "peak place-specific input I^p_max"),
-      real(&P::field_width, "place.field_width", 0.1, "m", 0, 10, true, "place-field width d"),
+      real(&P::field_width, "place.field_width", 0.1, "m", 0, 10, true, "place-field width d in the reference 1 m arena with the 10 x 10 grid; the field width used is d s, s = (arena.radius / 1 m) (10 / place.grid_n)"),
       real(&P::rate_max, "place.rate_max", 100.0, "Hz", 0, 1e5, true, "upper bound of the rectified rate x"),
-      real(&P::grid_spacing, "place.grid_spacing", 0.2, "m", 0, 10, true, "spacing of the 10x10 place-field grid (centred on the origin)"),
+      real(&P::grid_spacing, "place.grid_spacing", 0.2, "m", 0, 10, true, "spacing of the place-field grid (centred on the origin) in the reference 1 m arena with the 10 x 10 grid; the spacing used is this times s = (arena.radius / 1 m) (10 / place.grid_n)"),
+      integer(&P::grid_n, "place.grid_n", kDefaultGrid, "", 2, kMaxGrid,
+              "place cells on an n x n grid (cell k = row n + col); with action.count at most 1,000,000 synapses n^2 x count (the CVODE state holds 2 values per synapse, ~20 vectors of it: ~320 MB a worker)"),
       real(&P::recurrent_weight, "place.recurrent_weight", 1.0, "", 0, 1e3, false, "recurrent place-place weight w^place before normalisation"),
       choice(&P::recurrent_norm, "place.recurrent_norm", RecurrentNorm::row_sum8, {"row_sum8", "unit"},
              "recurrent rows: each cell's incoming weights scaled to sum 8 (published) or left at w^place (paper)"),
@@ -84,6 +86,8 @@ std::vector<ParamSpec> build_table() {
       real(&P::c2, "action.c2", 20.0, "", -1e4, 1e4, false, "sigmoid offset c2"),
       real(&P::sigma, "action.sigma", 0.1, "", 0, 100, true, "action noise s.d. sigma"),
       real(&P::theta_d_deg, "action.theta_d", 10.0, "deg", 0, 360, true, "heading-code width theta_d"),
+      integer(&P::action_count, "action.count", kDefaultAction, "", 4, kMaxAction,
+              "action cells, coding headings 360/count degrees apart; with place.grid_n at most 1,000,000 synapses grid_n^2 x count (the CVODE state holds 2 values per synapse, ~20 vectors of it: ~320 MB a worker)"),
       choice(&P::sigmoid, "action.sigmoid", Sigmoid::midpoint, {"midpoint", "literal"},
              "y~ = 1/(1+exp(-c1 (sum w x - c2))) (midpoint, both presets) or the paper's literal 1/(1+exp(-c1 sum w x - c2))"),
       choice(&P::heading_width, "action.heading_width", HeadingWidth::theta_d, {"theta_d_sq", "two_theta_d_sq"},
@@ -120,7 +124,7 @@ std::vector<ParamSpec> build_table() {
       choice(&P::wall_network, "wall.network", WallNetwork::frozen, {"frozen", "running"},
              "during a wall manoeuvre: network frozen apart from the R = -1 weight updates with e frozen, then e and psi reset (published), or all variables run with R = -1 (paper)"),
       // ---- task: docs/model.md §N1
-      real(&P::arena_radius, "arena.radius", 1.0, "m", 0, 100, true, "radius of the circular arena (assumption: 1.0 m)"),
+      real(&P::arena_radius, "arena.radius", 1.0, "m", 0, 100, true, "radius of the circular arena (assumption: 1.0 m); the place-field grid scales with it and with place.grid_n (place.grid_spacing)"),
       real(&P::goal_x, "goal.x", 0.0, "m", -100, 100, false, "goal square centre x"),
       real(&P::goal_y, "goal.y", 0.7, "m", -100, 100, false, "goal square centre y"),
       real(&P::goal_half_width, "goal.half_width", 0.15, "m", 0, 100, true, "goal square half width"),
@@ -268,8 +272,17 @@ bool published_loop(const Params& p) {
   return integrate::registry().at(p.integrator).published_scheme() && p.euler_scheme == EulerScheme::published;
 }
 
+double geometry_scale(const Params& p) { return (p.arena_radius / 1.0) * (double(kDefaultGrid) / p.grid_n); }
+double effective_spacing(const Params& p) { return p.grid_spacing * geometry_scale(p); }
+double effective_field_width(const Params& p) { return p.field_width * geometry_scale(p); }
+
 void validate(const Params& p) {
   auto fail = [](const std::string& m) { throw InputError("inconsistent parameters: " + m); };
+  if (long(p.grid_n) * p.grid_n * p.action_count > kMaxSynapses)
+    fail("place.grid_n = " + std::to_string(p.grid_n) + " and action.count = " + std::to_string(p.action_count) +
+         " give " + std::to_string(long(p.grid_n) * p.grid_n * p.action_count) +
+         " synapses (place.grid_n^2 x action.count), more than the " + std::to_string(kMaxSynapses) +
+         " supported (the CVODE state holds two values per synapse)");
   if (p.psi_max < p.psi_ss) fail("psi.max (" + num(p.psi_max) + ") must be >= psi.ss (" + num(p.psi_ss) + ")");
   if (p.start_y_max < p.start_y_min) fail("start.y_max must be >= start.y_min");
   if (p.speed > p.max_wheel_speed) fail("robot.speed exceeds body.max_wheel_speed");

@@ -15,10 +15,15 @@
 
 namespace revreplay::model {
 
-inline constexpr int kPlace = 100;   // place cells (10 x 10 grid)
-inline constexpr int kGrid = 10;     // grid side
-inline constexpr int kAction = 72;   // action cells, 5 degrees apart
-inline constexpr int kSyn = kAction * kPlace;  // place->action synapses
+// The network's size is a parameter (place.grid_n, action.count); these are its defaults, the
+// published network: a 10 x 10 place grid and 72 action cells 5 degrees apart.
+inline constexpr int kDefaultGrid = 10;
+inline constexpr int kDefaultAction = 72;
+// At most this many place->action synapses (place.grid_n^2 x action.count; validate()): the
+// CVODE state holds two values per synapse and CVODE keeps ~20 vectors of it (~320 MB a worker).
+inline constexpr long kMaxSynapses = 1000000;
+inline constexpr int kMaxGrid = 500;      // place.grid_n's bound (500^2 x 4 synapses)
+inline constexpr int kMaxAction = 3600;   // action.count's bound (0.1 degree apart)
 
 // docs/model.md §N2 row 1: the sigmoid of the action cells.
 enum class Sigmoid { midpoint, literal };
@@ -56,6 +61,7 @@ struct Params {
   // --- place cells (Table 1) ---
   double alpha, epsilon, tau_I, I_place_max, field_width, rate_max;
   double grid_spacing, recurrent_weight;
+  int grid_n;        // place cells on an n x n grid (place.grid_n)
   RecurrentNorm recurrent_norm;
   double tau_D, tau_F, U;
   double psi_ss, psi_max, tau_psi, psi_beta, psi_x_half;
@@ -64,6 +70,7 @@ struct Params {
   double tau_inh, w_inh;
   // --- action cells (Table 2) ---
   double c1, c2, sigma, theta_d_deg;
+  int action_count;  // action cells, 360/count degrees apart (action.count)
   Sigmoid sigmoid;
   HeadingWidth heading_width;
   // --- plasticity ---
@@ -105,6 +112,16 @@ struct Params {
   double dt, rtol, atol, max_step;
   int max_steps, max_order;
 };
+
+// The network's size: place cells, grid side, action cells, synapses.
+inline int place_count(const Params& p) { return p.grid_n * p.grid_n; }
+inline int synapse_count(const Params& p) { return p.grid_n * p.grid_n * p.action_count; }
+// The place-field geometry of the arena and grid (docs/model.md §N1): s = (arena.radius / 1 m)
+// (10 / place.grid_n); the effective spacing and width are place.grid_spacing s and
+// place.field_width s. Exactly 1 (and today's numbers) at the defaults.
+double geometry_scale(const Params& p);
+double effective_spacing(const Params& p);
+double effective_field_width(const Params& p);
 
 enum class Kind { real, integer, boolean, choice };
 

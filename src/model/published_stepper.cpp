@@ -9,8 +9,12 @@
 namespace revreplay::model {
 
 PublishedStepper::PublishedStepper(const Network& net, const double* W0)
-    : net_(net), p_(net.params()), W_(W0, W0 + kSyn), E_(kSyn, 0.0), T_(kSyn, 0.0) {
-  psi_.fill(p_.psi_ss);
+    : net_(net), p_(net.params()), np_(net.n_place()), na_(net.n_action()), I_(std::size_t(np_)),
+      x_(std::size_t(np_)), psi_(std::size_t(np_), p_.psi_ss), D_(std::size_t(np_)), F_(std::size_t(np_)),
+      Ip_(std::size_t(np_)), yt_(std::size_t(na_)), y_(std::size_t(na_)), W_(W0, W0 + net.n_syn()),
+      E_(std::size_t(net.n_syn()), 0.0), T_(std::size_t(net.n_syn()), 0.0), ws_(net.workspace()),
+      touched_(std::size_t(np_), 0), touched_list_(std::size_t(np_)), xp_(std::size_t(np_)), ytp_(std::size_t(na_)),
+      yp_(std::size_t(na_)), g_(std::size_t(na_)), xdf_(std::size_t(np_)), yrep_(std::size_t(na_)) {
   reset_activity();
 }
 
@@ -19,46 +23,49 @@ void PublishedStepper::check_finite(int trial) const {
     throw NumericalError(std::string("non-finite ") + what + "[" + std::to_string(i) + "] at the end of trial " +
                          std::to_string(trial) + " [euler-published]");
   };
-  for (int j = 0; j < kPlace; ++j) {
+  for (int j = 0; j < np_; ++j) {
     if (!std::isfinite(I_[j])) fail("I", j);
     if (!std::isfinite(psi_[j])) fail("psi", j);
     if (!std::isfinite(D_[j])) fail("D", j);
     if (!std::isfinite(F_[j])) fail("F", j);
   }
-  for (int n = 0; n < kSyn; ++n) {
+  for (int n = 0; n < np_ * na_; ++n) {
     if (!std::isfinite(W_[n])) fail("W", n);
     if (!std::isfinite(scale_ * E_[n])) fail("e", n);
   }
 }
 
 void PublishedStepper::eligibility(double* out) const {
-  for (int n = 0; n < kSyn; ++n) out[n] = scale_ * E_[n];
+  for (int n = 0; n < np_ * na_; ++n) out[n] = scale_ * E_[n];
 }
 
 void PublishedStepper::reset_psi_elig() {
-  psi_.fill(p_.psi_ss);
+  std::fill(psi_.begin(), psi_.end(), p_.psi_ss);
   std::fill(E_.begin(), E_.end(), 0.0);
   scale_ = 1.0;
-  touched_.fill(false);
+  std::fill(touched_.begin(), touched_.end(), 0);
   n_touched_ = 0;
 }
 
 void PublishedStepper::reset_activity() {
-  I_.fill(0.0);
-  x_.fill(0.0);
-  D_.fill(1.0);
-  F_.fill(p_.U);
-  Ip_.fill(0.0);
-  yt_.fill(0.0);
-  y_.fill(0.0);
+  std::fill(I_.begin(), I_.end(), 0.0);
+  std::fill(x_.begin(), x_.end(), 0.0);
+  std::fill(D_.begin(), D_.end(), 1.0);
+  std::fill(F_.begin(), F_.end(), p_.U);
+  std::fill(Ip_.begin(), Ip_.end(), 0.0);
+  std::fill(yt_.begin(), yt_.end(), 0.0);
+  std::fill(y_.begin(), y_.end(), 0.0);
 }
 
-// W_:j = normalise(W'_:j + cs E_:j): negatives clipped, then divided by the column's L2 norm
-// (l2_clip); one pass to update, clip and accumulate the norm, one to scale.
-void PublishedStepper::update_column(int j, double cs) {
-  double* w = W_.data() + std::size_t(j) * kAction;
-  const double* Ej = E_.data() + std::size_t(j) * kAction;
-  if (p_.weight_norm != WeightNorm::l2_clip) {
+namespace {
+// The column kernels: KA = the action count at compile time (72, the fast path) or 0 (na, at
+// run time); the same operations in the same order either way.
+constexpr int kA72 = kDefaultAction;
+
+template <int KA>
+inline __attribute__((always_inline)) void update_column_body(int na, bool l2, double* w, const double* Ej, double cs) {
+  const int kAction = KA > 0 ? KA : na;
+  if (!l2) {
 #pragma omp simd
     for (int i = 0; i < kAction; ++i) w[i] += cs * Ej[i];
     return;
@@ -73,6 +80,24 @@ void PublishedStepper::update_column(int j, double cs) {
   }
 }
 
+template <int KA>
+inline __attribute__((always_inline)) void accumulate_body(int na, double* Ej, const double* g, double c) {
+  const int kAction = KA > 0 ? KA : na;
+#pragma omp simd
+  for (int i = 0; i < kAction; ++i) Ej[i] += g[i] * c;
+}
+}  // namespace
+
+// W_:j = normalise(W'_:j + cs E_:j): negatives clipped, then divided by the column's L2 norm
+// (l2_clip); one pass to update, clip and accumulate the norm, one to scale.
+void PublishedStepper::update_column(int j, double cs) {
+  double* w = W_.data() + std::size_t(j) * na_;
+  const double* Ej = E_.data() + std::size_t(j) * na_;
+  const bool l2 = p_.weight_norm == WeightNorm::l2_clip;
+  if (na_ == kA72) update_column_body<kA72>(na_, l2, w, Ej, cs);
+  else update_column_body<0>(na_, l2, w, Ej, cs);
+}
+
 // e = e' + dt (-e'/tau_e + g (x) x'), with e = scale E: the decay is folded into the scale.
 void PublishedStepper::decay_and_accumulate(const double* g, const double* xp, double dt) {
   const double decay = 1.0 - dt / p_.tau_e;
@@ -81,8 +106,8 @@ void PublishedStepper::decay_and_accumulate(const double* g, const double* xp, d
   if (new_scale == 0.0 || !std::isfinite(new_scale) || std::fabs(new_scale) < 1e-200) {
     // Materialise and restart the scale (rare: long runs without a reset, or dt = tau_e).
     for (int a = 0; a < n_touched_; ++a) {
-      double* Ej = E_.data() + std::size_t(touched_list_[a]) * kAction;
-      for (int i = 0; i < kAction; ++i) Ej[i] *= new_scale;
+      double* Ej = E_.data() + std::size_t(touched_list_[a]) * na_;
+      for (int i = 0; i < na_; ++i) Ej[i] *= new_scale;
     }
     scale_ = 1.0;
   } else {
@@ -97,10 +122,10 @@ void PublishedStepper::decay_and_accumulate(const double* g, const double* xp, d
       touched_[j] = true;
       touched_list_[n_touched_++] = j;
     }
-    double* Ej = E_.data() + std::size_t(j) * kAction;
+    double* Ej = E_.data() + std::size_t(j) * na_;
     const double c = inv * xj;
-#pragma omp simd
-    for (int i = 0; i < kAction; ++i) Ej[i] += g[i] * c;
+    if (na_ == kA72) accumulate_body<kA72>(na_, Ej, g, c);
+    else accumulate_body<0>(na_, Ej, g, c);
   }
 }
 
@@ -115,9 +140,9 @@ void PublishedStepper::freeze_tag() {
   std::fill(T_.begin(), T_.end(), 0.0);
   for (int a = 0; a < n_touched_; ++a) {
     const int j = touched_list_[a];
-    const double* Ej = E_.data() + std::size_t(j) * kAction;
-    double* Tj = T_.data() + std::size_t(j) * kAction;
-    for (int i = 0; i < kAction; ++i) {
+    const double* Ej = E_.data() + std::size_t(j) * na_;
+    double* Tj = T_.data() + std::size_t(j) * na_;
+    for (int i = 0; i < na_; ++i) {
       const double e = scale_ * Ej[i];
       Tj[i] = e > 0 ? p_.tag : (e < 0 ? -p_.tag : 0.0);
     }
@@ -132,11 +157,16 @@ void PublishedStepper::step_impl(const StepDrive& d) {
 
   // Previous values x', D', F' are needed by steps 3, 4, the recurrent input and the
   // eligibility; keep x' (the only one overwritten before its last use).
-  std::array<double, kPlace> xp = x_;
-  std::array<double, kAction> ytp = yt_, yp = y_;
+  const int kPlace = np_, kAction = na_;
+  std::copy(x_.begin(), x_.end(), xp_.begin());
+  std::copy(yt_.begin(), yt_.end(), ytp_.begin());
+  std::copy(y_.begin(), y_.end(), yp_.begin());
+  const std::vector<double>& xp = xp_;
+  const double* ytp = ytp_.data();
+  const double* yp = yp_.data();
 
   // g = (y' - y~') y~' (1 - y~'), the postsynaptic factor of step 8 (same in both kinds).
-  std::array<double, kAction> g;
+  double* g = g_.data();
   for (int i = 0; i < kAction; ++i) g[i] = (yp[i] - ytp[i]) * ytp[i] * (1.0 - ytp[i]);
 
   // ---- 1. I
@@ -145,7 +175,7 @@ void PublishedStepper::step_impl(const StepDrive& d) {
   } else {
     const double* inj = d.injection;
     const double lambda = d.lambda;
-    std::array<double, kPlace> xdf;
+    double* xdf = xdf_.data();
     for (int k = 0; k < kPlace; ++k) xdf[k] = xp[k] * D_[k] * F_[k];
     for (int j = 0; j < kPlace; ++j) {
       double syn = 0;
@@ -191,8 +221,8 @@ void PublishedStepper::step_impl(const StepDrive& d) {
     const double c = dt * (p.eta / (p.sigma * p.sigma)) * d.reward;
     // y~ and y_replay need W'; compute them before updating W.
     net_.action_mean(W_.data(), xp.data(), ws_, yt_.data());
-    std::array<double, kAction> yrep;
-    net_.action_replay(W_.data(), T_.data(), xp.data(), ws_, yrep.data());
+    const double* yrep = yrep_.data();
+    net_.action_replay(W_.data(), T_.data(), xp.data(), ws_, yrep_.data());
     for (int a = 0; a < n_touched_; ++a) update_column(touched_list_[a], c * scale_);
     if (d.rule == Rule::replay_absolute)
       for (int i = 0; i < kAction; ++i) y_[i] = yt_[i] + yrep[i];  // y - y~ = y_replay
@@ -201,7 +231,7 @@ void PublishedStepper::step_impl(const StepDrive& d) {
     // else: the RL rule with the held y
   }
   // ---- 8. e (x', y', y~'), both kinds
-  decay_and_accumulate(g.data(), xp.data(), dt);
+  decay_and_accumulate(g, xp.data(), dt);
 }
 
 }  // namespace revreplay::model

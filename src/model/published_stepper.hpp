@@ -43,16 +43,16 @@ struct StepDrive {
   // Pose-driven (steps 5 and 7 read the pose) or internally driven (the fields below it).
   bool pose_driven = true;
   double px = 0, py = 0, theta = 0;
-  const double* y = nullptr;  // pose-driven: replaces the heading code as y (72); nullptr: heading code
+  const double* y = nullptr;  // pose-driven: replaces the heading code as y (A); nullptr: heading code
   double reward = 0;          // R of the weight update
   double lambda = 0;          // recurrent gate
-  const double* injection = nullptr;  // P (100); nullptr: none
+  const double* injection = nullptr;  // P (N); nullptr: none
   Rule rule = Rule::explore;
 };
 
 class PublishedStepper {
  public:
-  // W0: initial weights, column-major 72 x 100, used as given.
+  // W0: initial weights, column-major A x N (net's size), used as given.
   PublishedStepper(const Network& net, const double* W0);
 
   // One iteration.
@@ -86,7 +86,7 @@ class PublishedStepper {
   const double* ytilde() const { return yt_.data(); }
   const double* y() const { return y_.data(); }
   const double* W() const { return W_.data(); }
-  void eligibility(double* out) const;  // e = scale * E, column-major 72 x 100
+  void eligibility(double* out) const;  // e = scale * E, column-major A x N
   // Throws NumericalError naming the first non-finite value (after `trial`, for the message).
   void check_finite(int trial) const;
 
@@ -98,12 +98,16 @@ class PublishedStepper {
 
   const Network& net_;
   const Params& p_;
-  std::array<double, kPlace> I_{}, x_{}, psi_{}, D_{}, F_{}, Ip_{};
-  std::array<double, kAction> yt_{}, y_{};
+  const int np_, na_;  // the network's size
+  // (All sized at construction: a step allocates nothing.)
+  std::vector<double> I_, x_, psi_, D_, F_, Ip_;
+  std::vector<double> yt_, y_;
   std::vector<double> W_, E_, T_;
   Workspace ws_;  // active columns of x'
-  std::array<bool, kPlace> touched_{};  // columns whose trace may be non-zero
-  std::array<int, kPlace> touched_list_{};
+  std::vector<unsigned char> touched_;  // columns whose trace may be non-zero
+  std::vector<int> touched_list_;
+  // Scratch of a step: x', y~', y', g, x D F, y_replay.
+  std::vector<double> xp_, ytp_, yp_, g_, xdf_, yrep_;
   int n_touched_ = 0;
   double scale_ = 1.0;   // e = scale_ * E_
 };

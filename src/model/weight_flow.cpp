@@ -7,9 +7,9 @@
 
 namespace revreplay::model {
 
-int flow_column_l2(double* w, const double* v, double A) {
-  double u[kAction], n[kAction];
-  bool held[kAction];
+int flow_column_l2(int kAction, double* w, const double* v, double A) {
+  double u[kMaxAction], n[kMaxAction];
+  bool held[kMaxAction];
   for (int i = 0; i < kAction; ++i) {
     held[i] = w[i] <= 0.0 && v[i] <= 0.0;
     if (w[i] < 0.0) w[i] = 0.0;  // off the feasible set (round-off): project
@@ -65,7 +65,7 @@ int flow_column_l2(double* w, const double* v, double A) {
   return clips;
 }
 
-void flow_column_l1(double* w, const double* v, double A) {
+void flow_column_l1(int kAction, double* w, const double* v, double A) {
 #pragma omp simd
   for (int i = 0; i < kAction; ++i) w[i] += A * v[i];
 }

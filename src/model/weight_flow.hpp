@@ -18,10 +18,11 @@
 
 namespace revreplay::model {
 
-// Advance one 72-weight column over A >= 0 of the l2_clip flow (see above). Returns the number
-// of clips. A column that is all zero, or whose free push is zero or parallel to w, stays.
-int flow_column_l2(double* w, const double* v, double A);
-// w += A v.
-void flow_column_l1(double* w, const double* v, double A);
+// Advance one column of na weights (na = action.count <= kMaxAction) over A >= 0 of the l2_clip
+// flow (see above). Returns the number of clips. A column that is all zero, or whose free push
+// is zero or parallel to w, stays.
+int flow_column_l2(int na, double* w, const double* v, double A);
+// w += A v (na weights).
+void flow_column_l1(int na, double* w, const double* v, double A);
 
 }  // namespace revreplay::model

@@ -8,6 +8,7 @@
 #include <memory>
 #include <vector>
 
+#include "common/buffer.hpp"
 #include "common/cpu_dispatch.hpp"
 #include "common/stop.hpp"
 #include "integrate/registry.hpp"
@@ -15,10 +16,6 @@
 #include "sim/continuous_engine.hpp"
 
 namespace revreplay::sim {
-
-using model::kAction;
-using model::kPlace;
-using model::kSyn;
 
 namespace {
 // Offset of the bound witnesses: a weight is clipped when it reaches -1e-12, released when its
@@ -52,7 +49,7 @@ class ActiveSetEngine final : public ContinuousEngine {
 
   void rhs_active(double t, const double* y, double* ydot);
   void roots(double t, const double* y, double* g);  // psi caps, entries, clips
-  void member_witnesses(const double* y, double* g) const;  // per cell / column (3 x 100)
+  void member_witnesses(const double* y, double* g) const;  // per cell / column (3 x N)
   REVREPLAY_HOT double column_witness(const double* y, int slot) const;
   double psi_witness(const double* y, int cell) const;
   std::string active_component_name(int i) const;  // of the active-set layout
@@ -66,7 +63,7 @@ class ActiveSetEngine final : public ContinuousEngine {
 
   // psi <= psi_max: each cell's cap is an event (psi reaches psi_max while rising: hold it there;
   // its drive turns negative: release), so no step passes the cap.
-  std::array<unsigned char, model::kPlace> capped_{};
+  common::Buffer<unsigned char> capped_;
   // w >= 0 (l2_clip, weight-moving phases): a weight reaching 0 under a negative push is held at
   // exactly 0 (an event: the smallest free weight reaches 0), and released by the right-hand
   // side when its push turns positive.
@@ -80,22 +77,24 @@ class ActiveSetEngine final : public ContinuousEngine {
   std::unique_ptr<ActiveSystem> active_sys_;
   std::unique_ptr<integrate::Integrator> active_;
   int n_slots_ = 0;
-  std::array<int, model::kPlace> slot_cell_{};  // slot -> cell, ascending
-  std::array<int, model::kPlace> slot_of_{};    // cell -> slot or -1
-  std::array<double, model::kPlace> lazy_t_{};  // time of an unslotted column's stored e, W
+  common::Buffer<int> slot_cell_;  // slot -> cell, ascending
+  common::Buffer<int> slot_of_;    // cell -> slot or -1
+  common::Buffer<double> lazy_t_;  // time of an unslotted column's stored e, W
   // Without recurrent input the place-cell block is compact too (model::ColumnMap): silent
   // cells' D, F, psi relax in closed form from place_t_ (their x = 0 fixed point).
   bool place_compact_ = false, compact_ok_ = false;
-  std::array<double, model::kPlace> place_t_{};
+  common::Buffer<double> place_t_;
   double psi_silent_ = 0;  // psi's fixed point at x = 0
-  std::array<unsigned char, model::kPlace> enter_{};  // entry witnesses that fired
+  common::Buffer<unsigned char> enter_;  // entry witnesses that fired
   model::ColumnMap cols_;
   std::vector<double> packed_;
   double I_entry_ = 0, I_drop_ = 0;  // entry and exit thresholds of a column (A)
   bool can_fire_ = true;              // alpha > 0
   integrate::Stats astats_;  // the active-set counters
   double last_size_t_ = 0;
-  std::array<double, 3 * model::kPlace> members_{};
+  common::Buffer<double> members_;  // (3 N)
+  // Scratch of a restart and of a root return (nothing is allocated in a step).
+  common::Buffer<unsigned char> want_, cross_a_, cross_b_;
 };
 
 // The place-cell block, then the eligibility of the slotted columns, then (while the weights
@@ -105,7 +104,7 @@ class ActiveSetEngine::ActiveSystem final : public integrate::System {
   explicit ActiveSystem(ActiveSetEngine& e) : e_(e) {}
   int size() const override {
     const model::ColumnMap& c = e_.cols_;
-    return c.e + c.n * kAction * (c.W >= 0 ? 2 : 1);
+    return c.e + c.n * e_.na_ * (c.W >= 0 ? 2 : 1);
   }
   int capacity() const override { return e_.net_.size(); }
   void rhs(double t, const double* y, double* ydot) override { e_.rhs_active(t, y, ydot); }
@@ -122,10 +121,11 @@ class ActiveSetEngine::ActiveSystem final : public integrate::System {
 };
 
 ActiveSetEngine::ActiveSetEngine(const model::Network& net, const double* W0, const PoseSource& poses)
-    : ContinuousEngine(net, W0, poses), use_clips_(p_.weight_norm == model::WeightNorm::l2_clip) {
-  clipped_.assign(kSyn, 0);
-  held_.assign(kSyn, 0.0);
-  slot_of_.fill(-1);
+    : ContinuousEngine(net, W0, poses), capped_(np_), use_clips_(p_.weight_norm == model::WeightNorm::l2_clip),
+      slot_cell_(np_), slot_of_(np_, -1), lazy_t_(np_), place_t_(np_), enter_(np_), members_(3 * np_), want_(np_),
+      cross_a_(np_), cross_b_(np_) {
+  clipped_.assign(std::size_t(nsyn_), 0);
+  held_.assign(std::size_t(nsyn_), 0.0);
   cols_.n = 0;
   cols_.cell = slot_cell_.data();
   cols_.slot = slot_of_.data();
@@ -168,12 +168,12 @@ void ActiveSetEngine::rhs_active(double t, const double* y, double* ydot) {
 // inactive and would miss its later crossing).
 void ActiveSetEngine::member_witnesses(const double* y, double* g) const {
   const model::Layout& L = net_.layout();
-  for (int k = 0; k < kPlace; ++k) g[k] = psi_witness(y, k);
-  double* ge = g + kPlace;
-  for (int j = 0; j < kPlace; ++j)
+  for (int k = 0; k < np_; ++k) g[k] = psi_witness(y, k);
+  double* ge = g + np_;
+  for (int j = 0; j < np_; ++j)
     ge[j] = (slot_of_[std::size_t(j)] >= 0 || !can_fire_) ? kInf : I_entry_ - y[L.I + j];
-  double* gw = g + 2 * kPlace;
-  std::fill(gw, gw + kPlace, kInf);
+  double* gw = g + 2 * np_;
+  std::fill(gw, gw + np_, kInf);
   if (!use_clips_ || cols_.W < 0) return;
   for (int s = 0; s < n_slots_; ++s) gw[slot_cell_[std::size_t(s)]] = column_witness(y, s);
 }
@@ -198,13 +198,13 @@ double ActiveSetEngine::psi_witness(const double* y, int k) const {
 
 double ActiveSetEngine::column_witness(const double* y, int s) const {
   const int j = slot_cell_[std::size_t(s)];
-  const double* w = y + cols_.W + std::size_t(s) * kAction;
-  const double* e = y + cols_.e + std::size_t(s) * kAction;
-  const double* held = held_.data() + std::size_t(j) * kAction;
+  const double* w = y + cols_.W + std::size_t(s) * na_;
+  const double* e = y + cols_.e + std::size_t(s) * na_;
+  const double* held = held_.data() + std::size_t(j) * na_;
   const double k = p_.eta / (p_.sigma * p_.sigma) * drive_.reward;
   double m = 1e300;
 #pragma omp simd reduction(min : m)
-  for (int i = 0; i < kAction; ++i) m = std::min(m, (held[i] != 0.0 && k * e[i] <= 0.0) ? 1e300 : w[i]);
+  for (int i = 0; i < na_; ++i) m = std::min(m, (held[i] != 0.0 && k * e[i] <= 0.0) ? 1e300 : w[i]);
   return m + kWitnessOffset;
 }
 
@@ -212,7 +212,7 @@ void ActiveSetEngine::roots(double, const double* y, double* g) {
   const model::Layout& L = net_.layout();
   double cap = 1.0, release = 1.0;
   if (cols_.D < 0) {
-    for (int k = 0; k < kPlace; ++k) {
+    for (int k = 0; k < np_; ++k) {
       if (capped_[std::size_t(k)]) release = std::min(release, psi_witness(y, k));
       else cap = std::min(cap, p_.psi_max + kWitnessOffset - y[L.psi + k]);
     }
@@ -225,7 +225,7 @@ void ActiveSetEngine::roots(double, const double* y, double* g) {
   }
   double entry = 1.0;
   if (can_fire_)
-    for (int j = 0; j < kPlace; ++j)
+    for (int j = 0; j < np_; ++j)
       if (slot_of_[std::size_t(j)] < 0) entry = std::min(entry, I_entry_ - y[L.I + j]);
   double clip = 1.0;
   if (use_clips_ && cols_.W >= 0)
@@ -239,7 +239,7 @@ void ActiveSetEngine::roots(double, const double* y, double* g) {
 std::string ActiveSetEngine::active_component_name(int i) const {
   const model::Layout& L = net_.layout();
   if (cols_.D >= 0 && i < cols_.e) {
-    if (i < kPlace) return component_name(L.I + i);
+    if (i < np_) return component_name(L.I + i);
     if (i == cols_.inh) return "inhibition";
     const int b = i < cols_.F ? 0 : (i < cols_.psi ? 1 : 2);
     const int s = i - (b == 0 ? cols_.D : (b == 1 ? cols_.F : cols_.psi));
@@ -248,8 +248,8 @@ std::string ActiveSetEngine::active_component_name(int i) const {
   if (i < cols_.e) return component_name(i);
   const bool w = cols_.W >= 0 && i >= cols_.W;
   const int k = i - (w ? cols_.W : cols_.e);
-  const int cell = slot_cell_[std::size_t(k / kAction)];
-  return component_name((w ? L.W : L.e) + cell * kAction + k % kAction);
+  const int cell = slot_cell_[std::size_t(k / na_)];
+  return component_name((w ? L.W : L.e) + cell * na_ + k % na_);
 }
 
 // ------------------------------------------------------------------------------------------
@@ -262,7 +262,7 @@ double ActiveSetEngine::weight_push(int n) const {
 void ActiveSetEngine::update_caps() {
   const model::Layout& L = net_.layout();
   net_.rate(y_.data() + L.I, x_obs_.data());
-  for (int k = 0; k < kPlace; ++k) {  // at the cap with a rising drive: held there
+  for (int k = 0; k < np_; ++k) {  // at the cap with a rising drive: held there
     capped_[std::size_t(k)] = y_[L.psi + k] >= p_.psi_max && net_.psi_drive(p_.psi_max, x_obs_[k]) > 0;
     if (capped_[std::size_t(k)]) y_[L.psi + k] = p_.psi_max;
   }
@@ -270,8 +270,8 @@ void ActiveSetEngine::update_caps() {
   const bool mv = moving();
   for (int s = 0; s < n_slots_; ++s) {
     const int j = slot_cell_[std::size_t(s)];
-    for (int i = 0; i < kAction; ++i) {
-      const int n = j * kAction + i;
+    for (int i = 0; i < na_; ++i) {
+      const int n = j * na_ + i;
       double& w = y_[std::size_t(L.W + n)];
       if (w < 0.0) w = 0.0;
       // A weight at 0 is held unless pushed up (a zero push holds it: nothing moves it then).
@@ -285,25 +285,25 @@ void ActiveSetEngine::advance_lazy(int j) {
   lazy_t_[std::size_t(j)] = t_;
   if (!(dt > 0.0) || proto_.phase() == Phase::hold) return;  // held: the network is frozen
   const model::Layout& L = net_.layout();
-  double* e = y_.data() + L.e + std::size_t(j) * kAction;
+  double* e = y_.data() + L.e + std::size_t(j) * na_;
   bool any = false;
-  for (int i = 0; i < kAction; ++i) any = any || e[i] != 0.0;
+  for (int i = 0; i < na_; ++i) any = any || e[i] != 0.0;
   if (!any) return;
   if (moving()) {
     // The push keeps its direction and decays: its time integral over dt is tau_e (1 - e^{-dt/tau_e}).
     const double A = -p_.tau_e * std::expm1(-dt / p_.tau_e);
     const double k = p_.eta / (p_.sigma * p_.sigma) * drive_.reward;
-    for (int i = 0; i < kAction; ++i) v_buf_[std::size_t(i)] = k * e[i];
-    double* w = y_.data() + L.W + std::size_t(j) * kAction;
-    if (p_.weight_norm == model::WeightNorm::l2_clip) astats_.closed_form_clips += model::flow_column_l2(w, v_buf_.data(), A);
-    else model::flow_column_l1(w, v_buf_.data(), A);
+    for (int i = 0; i < na_; ++i) v_buf_[std::size_t(i)] = k * e[i];
+    double* w = y_.data() + L.W + std::size_t(j) * na_;
+    if (p_.weight_norm == model::WeightNorm::l2_clip) astats_.closed_form_clips += model::flow_column_l2(na_, w, v_buf_.data(), A);
+    else model::flow_column_l1(na_, w, v_buf_.data(), A);
   }
   const double decay = std::exp(-dt / p_.tau_e);
-  for (int i = 0; i < kAction; ++i) e[i] *= decay;
+  for (int i = 0; i < na_; ++i) e[i] *= decay;
 }
 
 void ActiveSetEngine::sync() {
-  for (int j = 0; j < kPlace; ++j)
+  for (int j = 0; j < np_; ++j)
     if (slot_of_[std::size_t(j)] < 0) advance_lazy(j);
   sync_place();
 }
@@ -327,21 +327,22 @@ void ActiveSetEngine::sync_place() {
     place_t_.fill(t_);
     return;
   }
-  for (int j = 0; j < kPlace; ++j)
+  for (int j = 0; j < np_; ++j)
     if (slot_of_[std::size_t(j)] < 0) advance_place_lazy(j);
   place_t_.fill(t_);  // the slotted cells' values (from the integrator) are current too
 }
 
 void ActiveSetEngine::choose_slots() {
   const model::Layout& L = net_.layout();
-  std::array<unsigned char, kPlace> want{};
+  common::Buffer<unsigned char>& want = want_;
+  want.fill(0);
   if (can_fire_) {
     // Where each current is heading: T_j = P_j + lambda psi_j syn_j - inh (I relaxes towards it).
     const model::Drive d = drive_at(t_);
     const double* I = y_.data() + L.I;
     net_.rate(I, x_obs_.data());
     const double inh = L.inh >= 0 ? y_[std::size_t(L.inh)] : 0.0;
-    for (int j = 0; j < kPlace; ++j) {
+    for (int j = 0; j < np_; ++j) {
       double syn = 0;
       if (d.lambda != 0.0)
         for (int m = 0; m < net_.n_neighbours(j); ++m) {
@@ -356,7 +357,7 @@ void ActiveSetEngine::choose_slots() {
     }
   }
   n_slots_ = 0;
-  for (int j = 0; j < kPlace; ++j) {
+  for (int j = 0; j < np_; ++j) {
     const bool slotted = slot_of_[std::size_t(j)] >= 0;
     if (want[std::size_t(j)] && !slotted) advance_lazy(j);       // bring it up to date
     if (!want[std::size_t(j)] && slotted) lazy_t_[std::size_t(j)] = t_;  // current as of now
@@ -367,8 +368,8 @@ void ActiveSetEngine::choose_slots() {
   cols_.n = n_slots_;
   place_compact_ = compact_ok_ && drive_.lambda == 0.0;
   if (place_compact_) {
-    const int base = kPlace + (L.inh >= 0 ? 1 : 0);
-    cols_.inh = L.inh >= 0 ? kPlace : -1;
+    const int base = np_ + (L.inh >= 0 ? 1 : 0);
+    cols_.inh = L.inh >= 0 ? np_ : -1;
     cols_.D = base;
     cols_.F = base + n_slots_;
     cols_.psi = base + 2 * n_slots_;
@@ -377,13 +378,13 @@ void ActiveSetEngine::choose_slots() {
     cols_.inh = cols_.D = cols_.F = cols_.psi = -1;
     cols_.e = L.head;
   }
-  cols_.W = moving() ? cols_.e + n_slots_ * kAction : -1;
+  cols_.W = moving() ? cols_.e + n_slots_ * na_ : -1;
 }
 
 void ActiveSetEngine::pack(double* out) const {
   const model::Layout& L = net_.layout();
   if (cols_.D >= 0) {
-    std::copy(y_.begin() + L.I, y_.begin() + L.I + kPlace, out);
+    std::copy(y_.begin() + L.I, y_.begin() + L.I + np_, out);
     if (cols_.inh >= 0) out[cols_.inh] = y_[std::size_t(L.inh)];
     for (int s = 0; s < n_slots_; ++s) {
       const int j = slot_cell_[std::size_t(s)];
@@ -396,16 +397,16 @@ void ActiveSetEngine::pack(double* out) const {
   }
   for (int s = 0; s < n_slots_; ++s) {
     const std::size_t j = std::size_t(slot_cell_[std::size_t(s)]);
-    std::copy_n(y_.begin() + L.e + std::ptrdiff_t(j * kAction), kAction, out + cols_.e + s * kAction);
+    std::copy_n(y_.begin() + L.e + std::ptrdiff_t(j * na_), na_, out + cols_.e + s * na_);
     if (cols_.W >= 0)
-      std::copy_n(y_.begin() + L.W + std::ptrdiff_t(j * kAction), kAction, out + cols_.W + s * kAction);
+      std::copy_n(y_.begin() + L.W + std::ptrdiff_t(j * na_), na_, out + cols_.W + s * na_);
   }
 }
 
 void ActiveSetEngine::scatter(const double* y) {
   const model::Layout& L = net_.layout();
   if (cols_.D >= 0) {
-    std::copy(y, y + kPlace, y_.begin() + L.I);
+    std::copy(y, y + np_, y_.begin() + L.I);
     if (cols_.inh >= 0) y_[std::size_t(L.inh)] = y[cols_.inh];
     for (int s = 0; s < n_slots_; ++s) {
       const int j = slot_cell_[std::size_t(s)];
@@ -418,9 +419,9 @@ void ActiveSetEngine::scatter(const double* y) {
   }
   for (int s = 0; s < n_slots_; ++s) {
     const std::size_t j = std::size_t(slot_cell_[std::size_t(s)]);
-    std::copy_n(y + cols_.e + s * kAction, kAction, y_.begin() + L.e + std::ptrdiff_t(j * kAction));
+    std::copy_n(y + cols_.e + s * na_, na_, y_.begin() + L.e + std::ptrdiff_t(j * na_));
     if (cols_.W >= 0)
-      std::copy_n(y + cols_.W + s * kAction, kAction, y_.begin() + L.W + std::ptrdiff_t(j * kAction));
+      std::copy_n(y + cols_.W + s * na_, na_, y_.begin() + L.W + std::ptrdiff_t(j * na_));
   }
 }
 
@@ -443,19 +444,18 @@ void ActiveSetEngine::process_roots() {
   const double* m = members_.data();
   // The members that crossed: the one nearest (or past) its threshold, and any within 1e-9 of it
   // (they would cross within ~1e-9 s).
-  auto crossed = [&](int block, auto&& member_of) {
+  auto crossed = [&](int block, common::Buffer<unsigned char>& out, auto&& member_of) -> const common::Buffer<unsigned char>& {
     int best = -1;
-    for (int k = 0; k < kPlace; ++k)
-      if (member_of(k) && (best < 0 || m[block * kPlace + k] < m[block * kPlace + best])) best = k;
-    std::array<unsigned char, kPlace> out{};
-    for (int k = 0; k < kPlace; ++k)
-      out[std::size_t(k)] = member_of(k) && (k == best || m[block * kPlace + k] <= kCrossTogether);
+    for (int k = 0; k < np_; ++k)
+      if (member_of(k) && (best < 0 || m[block * np_ + k] < m[block * np_ + best])) best = k;
+    for (int k = 0; k < np_; ++k)
+      out[std::size_t(k)] = member_of(k) && (k == best || m[block * np_ + k] <= kCrossTogether);
     return out;
   };
   if (found[0] || found[1]) {
-    const auto caps = crossed(0, [&](int k) { return found[0] && !capped_[std::size_t(k)]; });
-    const auto rels = crossed(0, [&](int k) { return found[1] && capped_[std::size_t(k)]; });
-    for (int k = 0; k < kPlace; ++k) {
+    const auto& caps = crossed(0, cross_a_, [&](int k) { return found[0] && !capped_[std::size_t(k)]; });
+    const auto& rels = crossed(0, cross_b_, [&](int k) { return found[1] && capped_[std::size_t(k)]; });
+    for (int k = 0; k < np_; ++k) {
       if (caps[std::size_t(k)]) {
         capped_[std::size_t(k)] = 1;
         y_[L.psi + k] = p_.psi_max;
@@ -467,19 +467,19 @@ void ActiveSetEngine::process_roots() {
     }
   }
   if (found[2]) {
-    const auto in = crossed(1, [&](int j) { return slot_of_[std::size_t(j)] < 0; });
-    for (int j = 0; j < kPlace; ++j)
+    const auto& in = crossed(1, cross_a_, [&](int j) { return slot_of_[std::size_t(j)] < 0; });
+    for (int j = 0; j < np_; ++j)
       if (in[std::size_t(j)]) {
         enter_[std::size_t(j)] = 1;
         ++astats_.entries;
       }
   }
   if (found[3] && use_clips_ && moving()) {
-    const auto cols = crossed(2, [&](int j) { return slot_of_[std::size_t(j)] >= 0; });
-    for (int j = 0; j < kPlace; ++j) {
+    const auto& cols = crossed(2, cross_a_, [&](int j) { return slot_of_[std::size_t(j)] >= 0; });
+    for (int j = 0; j < np_; ++j) {
       if (!cols[std::size_t(j)]) continue;
-      for (int i = 0; i < kAction; ++i) {  // free weights at 0 under a downward push are held
-        const int n = j * kAction + i;
+      for (int i = 0; i < na_; ++i) {  // free weights at 0 under a downward push are held
+        const int n = j * na_ + i;
         if (y_[std::size_t(L.W + n)] <= 1e-9 && weight_push(n) < 0.0 && !clipped_[std::size_t(n)]) {
           ++astats_.clip_events;
           set_clipped(n, true);
@@ -506,14 +506,14 @@ integrate::Stats ActiveSetEngine::stats() const {
 void ActiveSetEngine::wall_flow() {
   const model::Layout& L = net_.layout();
   const double k = -p_.eta / (p_.sigma * p_.sigma);  // R = -1
-  for (int j = 0; j < kPlace; ++j) {
-    const double* e = y_.data() + L.e + std::size_t(j) * kAction;
-    double* w = y_.data() + L.W + std::size_t(j) * kAction;
-    for (int i = 0; i < kAction; ++i) v_buf_[std::size_t(i)] = k * e[i];
+  for (int j = 0; j < np_; ++j) {
+    const double* e = y_.data() + L.e + std::size_t(j) * na_;
+    double* w = y_.data() + L.W + std::size_t(j) * na_;
+    for (int i = 0; i < na_; ++i) v_buf_[std::size_t(i)] = k * e[i];
     if (p_.weight_norm == model::WeightNorm::l2_clip)
-      astats_.closed_form_clips += model::flow_column_l2(w, v_buf_.data(), p_.wall_reward_duration);
+      astats_.closed_form_clips += model::flow_column_l2(na_, w, v_buf_.data(), p_.wall_reward_duration);
     else
-      model::flow_column_l1(w, v_buf_.data(), p_.wall_reward_duration);
+      model::flow_column_l1(na_, w, v_buf_.data(), p_.wall_reward_duration);
   }
 }
 

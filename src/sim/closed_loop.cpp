@@ -20,8 +20,6 @@
 
 namespace revreplay::sim {
 
-using model::kAction;
-using model::kSyn;
 
 namespace {
 
@@ -39,7 +37,13 @@ std::unique_ptr<body::Body> make_body(const model::Params& p, const ExperimentSp
 }
 
 std::vector<double> initial_weights(const model::Network& net, const ExperimentSpec& spec) {
-  if (spec.initial_weights) return *spec.initial_weights;
+  if (spec.initial_weights) {
+    if (spec.initial_weights->size() != std::size_t(net.n_syn()))
+      throw InputError("initial weights: " + std::to_string(spec.initial_weights->size()) + " values, expected " +
+                       std::to_string(net.n_syn()) + " (action.count x place.grid_n^2 = " + std::to_string(net.n_action()) +
+                       " x " + std::to_string(net.n_place()) + ")");
+    return *spec.initial_weights;
+  }
   Rng rng(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), streams::kWeights});
   return random_weights(net, rng);
 }
@@ -492,7 +496,7 @@ class ExactClock final : public Clock {
   double last_pose_t_ = -1;
   double act_dt_ = 0;  // activity interval (0: not recording)
   long act_k_ = 1;     // next sample: act_k_ * act_dt_
-  std::array<double, model::kPlace> rates_{};  // rates_now()
+  common::Buffer<double> rates_ = common::Buffer<double>(net_.n_place());  // rates_now()
 };
 
 // ------------------------------------------------------------------------------------------
@@ -552,7 +556,7 @@ ExperimentResult drive(Context& c, Clock& clock) {
   }
   res.simulated_seconds = clock.now();
   const double* W = clock.engine().weights();
-  res.W_final.assign(W, W + kSyn);
+  res.W_final.assign(W, W + c.net.n_syn());
   return res;
 }
 

@@ -67,7 +67,7 @@ struct ExperimentSpec {
   std::uint64_t condition = 0;   // sweep condition id (0 for `run`): decision noise
   std::uint64_t shared_condition = 0;  // initial weights and start poses (paired sweeps: one for all)
   int trials = 20;
-  const std::vector<double>* initial_weights = nullptr;  // column-major 72 x 100; null: from the seed
+  const std::vector<double>* initial_weights = nullptr;  // column-major A x N (checked against the network); null: from the seed
   RobotLink* robot = nullptr;    // not owned; null: the registered body of body.model
 };
 

@@ -12,17 +12,16 @@
 
 namespace revreplay::sim {
 
-using model::kAction;
-using model::kPlace;
-using model::kSyn;
-
 namespace {
 // Path samples between two polls of the stop flag (a path sampled over a long gap).
 constexpr long kStopPollSamples = 4096;
 }  // namespace
 
 ContinuousEngine::ContinuousEngine(const model::Network& net, const double* W0, const PoseSource& poses)
-    : Engine(net.params()), net_(net), p_(net.params()), poses_(poses), y_(net.size()), tag_(kSyn, 0.0) {
+    : Engine(net.params()), net_(net), p_(net.params()), np_(net.n_place()), na_(net.n_action()), nsyn_(net.n_syn()),
+      poses_(poses), y_(std::size_t(net.size())), tag_(std::size_t(nsyn_), 0.0), x_obs_(np_), v_buf_(na_),
+      ws_(net.workspace()), injection_(np_), cell_input_(np_), zeros_(np_), held_y_(na_), last_place_(np_),
+      place_buf_(np_), y_buf_(na_), y_obs_(na_), yt_obs_(na_), psi_obs_(np_) {
   net_.initial_state(y_.data(), W0);
   drive_.place_input = zeros_.data();
   drive_.y = held_y_.data();
@@ -62,13 +61,13 @@ model::Drive ContinuousEngine::drive_at(double t) {
 std::string ContinuousEngine::component_name(int i) const {
   const model::Layout& L = net_.layout();
   auto cell = [](const char* n, int k) { return std::string(n) + "[" + std::to_string(k) + "]"; };
-  auto syn = [](const char* n, int k) {
-    return std::string(n) + "[action " + std::to_string(k % kAction) + ", place " + std::to_string(k / kAction) + "]";
+  auto syn = [this](const char* n, int k) {
+    return std::string(n) + "[action " + std::to_string(k % na_) + ", place " + std::to_string(k / na_) + "]";
   };
   if (i < L.D) return cell("I", i - L.I);
   if (i < L.F) return cell("D", i - L.D);
   if (i < L.psi) return cell("F", i - L.F);
-  if (i < L.psi + kPlace) return cell("psi", i - L.psi);
+  if (i < L.psi + np_) return cell("psi", i - L.psi);
   if (L.inh >= 0 && i == L.inh) return "inhibition";
   if (i < L.W) return syn("e", i - L.e);
   return syn("W", i - L.W);
@@ -158,7 +157,7 @@ void ContinuousEngine::begin_reward() {
   const model::Layout& L = net_.layout();
   // Tag T = tag sgn(e(t_on)), sgn(0) = 0.
   const double* e = y_.data() + L.e;
-  for (int n = 0; n < kSyn; ++n) tag_[std::size_t(n)] = e[n] > 0 ? p_.tag : (e[n] < 0 ? -p_.tag : 0.0);
+  for (int n = 0; n < nsyn_; ++n) tag_[std::size_t(n)] = e[n] > 0 ? p_.tag : (e[n] < 0 ? -p_.tag : 0.0);
   record_path();
   const body::Pose pose = poses_.pose_at(t_);
   net_.place_input(pose.x, pose.y, injection_.data());
@@ -218,8 +217,8 @@ void ContinuousEngine::end_hold() {
 void ContinuousEngine::reset(const char* why) {
   sync();
   const model::Layout& L = net_.layout();
-  std::fill(y_.begin() + L.psi, y_.begin() + L.psi + kPlace, p_.psi_ss);
-  std::fill(y_.begin() + L.e, y_.begin() + L.e + kSyn, 0.0);
+  std::fill(y_.begin() + L.psi, y_.begin() + L.psi + np_, p_.psi_ss);
+  std::fill(y_.begin() + L.e, y_.begin() + L.e + nsyn_, 0.0);
   columns_current();
   restart_path();
   proto_.reset(t_, why);
@@ -230,7 +229,7 @@ void ContinuousEngine::trial_reset() {
   sync();
   const model::Layout& L = net_.layout();
   if (p_.trial_reset == model::TrialReset::all) {
-    std::vector<double> W(y_.begin() + L.W, y_.begin() + L.W + kSyn);
+    std::vector<double> W(y_.begin() + L.W, y_.begin() + L.W + nsyn_);
     net_.initial_state(y_.data(), W.data());
     held_y_.fill(0.0);
   }
@@ -240,7 +239,7 @@ void ContinuousEngine::trial_reset() {
 }
 
 void ContinuousEngine::set_held_y(const double* y) {
-  std::copy(y, y + kAction, held_y_.begin());
+  std::copy(y, y + na_, held_y_.begin());
   if (p_.exploration_y == model::ExplorationY::sample && proto_.phase() == Phase::explore) restart();
 }
 
@@ -289,9 +288,9 @@ const Observation& ContinuousEngine::observe() {
     if (drive_.rule == model::Rule::explore) {
       y_obs_ = held_y_;
     } else {
-      std::array<double, kAction> yrep;
-      net_.action_replay(s + L.W, tag_.data(), x, ws_, yrep.data());
-      for (int i = 0; i < kAction; ++i)
+      const double* yrep = ws_.yrep.data();  // (ws_ is free between right-hand sides)
+      net_.action_replay(s + L.W, tag_.data(), x, ws_, ws_.yrep.data());
+      for (int i = 0; i < na_; ++i)
         y_obs_[std::size_t(i)] = drive_.rule == model::Rule::replay_absolute ? yt_obs_[std::size_t(i)] + yrep[std::size_t(i)]
                                                                              : yrep[std::size_t(i)];
     }
@@ -299,7 +298,7 @@ const Observation& ContinuousEngine::observe() {
   obs_.t = t_;
   obs_.I = s + L.I;
   obs_.x = x;
-  for (int k = 0; k < kPlace; ++k) psi_obs_[std::size_t(k)] = std::min(s[L.psi + k], p_.psi_max);
+  for (int k = 0; k < np_; ++k) psi_obs_[std::size_t(k)] = std::min(s[L.psi + k], p_.psi_max);
   obs_.psi = psi_obs_.data();
   obs_.D = s + L.D;
   obs_.F = s + L.F;
@@ -309,7 +308,7 @@ const Observation& ContinuousEngine::observe() {
   // Cheap guard at every observation: the place-cell block and y~ (which reads W).
   for (int k = 0; k < L.head; ++k)
     if (!std::isfinite(s[k])) check_finite("observation");
-  for (int i = 0; i < kAction; ++i)
+  for (int i = 0; i < na_; ++i)
     if (!std::isfinite(yt_obs_[std::size_t(i)])) check_finite("observation");
   return obs_;
 }

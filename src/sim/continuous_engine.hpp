@@ -45,6 +45,7 @@
 #include <string>
 #include <vector>
 
+#include "common/buffer.hpp"
 #include "integrate/integrator.hpp"
 #include "model/network.hpp"
 #include "model/replay/mechanism.hpp"
@@ -117,6 +118,7 @@ class ContinuousEngine : public Engine {
 
   const model::Network& net_;
   const model::Params& p_;
+  const int np_, na_, nsyn_;  // the network's size: place cells, action cells, synapses
   const PoseSource& poses_;
   const std::atomic<bool>* stop_ = nullptr;
   integrate::Integrator* integ_ = nullptr;
@@ -124,9 +126,9 @@ class ContinuousEngine : public Engine {
   double t_ = 0;
   // Drive of the current segment (from the protocol's PhaseDrive, apply_drive()).
   model::Drive drive_;
-  std::vector<double> tag_;  // (72 x 100)
-  std::array<double, model::kPlace> x_obs_{};  // scratch: rates
-  std::array<double, model::kAction> v_buf_{};  // scratch: one column's push
+  std::vector<double> tag_;  // (A x N)
+  common::Buffer<double> x_obs_;  // scratch: rates
+  common::Buffer<double> v_buf_;  // scratch: one column's push
   model::Workspace ws_;
 
  private:
@@ -136,17 +138,17 @@ class ContinuousEngine : public Engine {
   void restart_path();            // an empty path, sampled from t_ on
   const double* segment_input();  // the place input of the protocol's current segment
 
-  std::array<double, model::kPlace> injection_{};  // place input of the onset pose
-  std::array<double, model::kPlace> cell_input_{};  // place input of a segment's field centre
-  std::array<double, model::kPlace> zeros_{};
-  std::array<double, model::kAction> held_y_{};
+  common::Buffer<double> injection_;  // place input of the onset pose
+  common::Buffer<double> cell_input_;  // place input of a segment's field centre
+  common::Buffer<double> zeros_;
+  common::Buffer<double> held_y_;
   long path_k_ = 0;  // next pose sample of the replay path: path_k_ * kPathDt
-  std::array<double, model::kPlace> last_place_{};  // last exploration place input (records)
+  common::Buffer<double> last_place_;  // last exploration place input (records)
   // Scratch (no allocation in rhs).
-  std::array<double, model::kPlace> place_buf_{};
-  std::array<double, model::kAction> y_buf_{};
-  std::array<double, model::kAction> y_obs_{}, yt_obs_{};
-  std::array<double, model::kPlace> psi_obs_{};
+  common::Buffer<double> place_buf_;
+  common::Buffer<double> y_buf_;
+  common::Buffer<double> y_obs_, yt_obs_;
+  common::Buffer<double> psi_obs_;
   Observation obs_;
 };
 

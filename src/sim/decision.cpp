@@ -17,7 +17,7 @@ Decision DecisionMaker::decide(const double* ytilde, double heading, double now)
   double angle = 0;
   net_.population_vector(ytilde, angle, d.magnitude);
   if (d.magnitude >= p.magnitude_threshold) {
-    for (int i = 0; i < model::kAction; ++i)
+    for (int i = 0; i < net_.n_action(); ++i)
       y_[i] = std::clamp(ytilde[i] + p.sigma * rng_.normal(), 0.0, 1.0);
     double m = 0;
     net_.population_vector(y_.data(), target_, m);

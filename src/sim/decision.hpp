@@ -7,7 +7,7 @@
 //        (when blocked, the previous target and y are kept, even a network one).
 #pragma once
 
-#include <array>
+#include <vector>
 
 #include "model/network.hpp"
 #include "sim/rng.hpp"
@@ -23,7 +23,7 @@ struct Decision {
 
 class DecisionMaker {
  public:
-  DecisionMaker(const model::Network& net, Rng& rng) : net_(net), rng_(rng) {}
+  DecisionMaker(const model::Network& net, Rng& rng) : net_(net), rng_(rng), y_(std::size_t(net.n_action())) {}
 
   // ytilde: the noise-free action means now; heading: the current heading; now: the clock the
   // walk's gap is measured on. Updates y() (the action values of the decision).
@@ -36,7 +36,7 @@ class DecisionMaker {
  private:
   const model::Network& net_;
   Rng& rng_;
-  std::array<double, model::kAction> y_{};
+  std::vector<double> y_;  // (A)
   double target_ = 0;
   double last_walk_ = -1e300;
 };

@@ -8,7 +8,8 @@ namespace revreplay::sim {
 PublishedEngine::PublishedEngine(const model::Network& net, const double* W0)
     : Engine(net.params()), net_(net), p_(net.params()), st_(net, W0),
       sample_mode_(p_.exploration_y == model::ExplorationY::sample),
-      wall_updates_(int(std::lround(p_.wall_reward_duration / p_.dt))), e_(model::kSyn, 0.0) {}
+      wall_updates_(int(std::lround(p_.wall_reward_duration / p_.dt))), e_(std::size_t(net.n_syn()), 0.0),
+      cell_input_(net.n_place()), held_y_(net.n_action()) {}
 
 void PublishedEngine::explore(double px, double py, double theta) {
   st_.step_pose(px, py, theta, sample_mode_ ? held_y_.data() : nullptr);
@@ -70,7 +71,7 @@ void PublishedEngine::trial_reset() {
   if (p_.trial_reset == model::TrialReset::all) st_.reset_activity();
 }
 
-void PublishedEngine::set_held_y(const double* y) { std::copy(y, y + model::kAction, held_y_.begin()); }
+void PublishedEngine::set_held_y(const double* y) { std::copy(y, y + net_.n_action(), held_y_.begin()); }
 
 void PublishedEngine::row(double t, double px, double py, double theta, int reward) {
   t_ = t;

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "common/buffer.hpp"
 #include "model/network.hpp"
 #include "model/published_stepper.hpp"
 #include "sim/engine.hpp"
@@ -66,9 +67,9 @@ class PublishedEngine final : public Engine {
   const int wall_updates_;
   double t_ = 0;
   int input_seg_ = -1;  // the segment whose place input cell_input_ holds (this period)
-  std::array<double, model::kPlace> cell_input_{};
-  std::array<double, model::kAction> held_y_{};
   std::vector<double> e_;  // eligibility()
+  common::Buffer<double> cell_input_;
+  common::Buffer<double> held_y_;
   Observation obs_;
   integrate::Stats stats_;  // iterations (steps = right-hand sides)
 };

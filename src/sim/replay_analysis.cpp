@@ -9,9 +9,7 @@ namespace revreplay::sim {
 
 void RateSeries::add(double time, const double* rates) {
   t.push_back(time);
-  std::array<double, model::kPlace> a;
-  std::copy(rates, rates + model::kPlace, a.begin());
-  x.push_back(a);
+  x.emplace_back(rates, rates + n);
 }
 
 namespace {
@@ -50,11 +48,13 @@ double spearman(const std::vector<double>& a, const std::vector<double>& b) {
 ReplaySequence analyse_replay(const RateSeries& s, double t_on, double t_inj, double t_end, const double* injection,
                               const ReplayCriteria& c) {
   ReplaySequence out;
-  std::array<double, model::kPlace> visit_peak{}, visit_t{}, rep_peak{}, rep_t{};
-  for (std::size_t n = 0; n < s.t.size(); ++n) {
-    const double t = s.t[n];
-    for (int k = 0; k < model::kPlace; ++k) {
-      const double x = s.x[n][k];
+  const int kPlace = s.n;
+  const std::size_t n = std::size_t(kPlace);
+  std::vector<double> visit_peak(n, 0.0), visit_t(n, 0.0), rep_peak(n, 0.0), rep_t(n, 0.0);
+  for (std::size_t r = 0; r < s.t.size(); ++r) {
+    const double t = s.t[r];
+    for (int k = 0; k < kPlace; ++k) {
+      const double x = s.x[r][k];
       if (t < t_on && x > visit_peak[k]) {
         visit_peak[k] = x;
         visit_t[k] = t;
@@ -66,7 +66,7 @@ ReplaySequence analyse_replay(const RateSeries& s, double t_on, double t_inj, do
     }
   }
   std::vector<int> cells;
-  for (int k = 0; k < model::kPlace; ++k) {
+  for (int k = 0; k < kPlace; ++k) {
     if (visit_peak[k] < c.visit_threshold) continue;
     ++out.visited;
     if (injection[k] >= c.direct_input || rep_peak[k] <= c.replay_threshold) continue;

@@ -17,7 +17,9 @@ namespace revreplay::sim {
 
 struct RateSeries {
   std::vector<double> t;                                // s
-  std::vector<std::array<double, model::kPlace>> x;     // Hz
+  std::vector<std::vector<double>> x;  // Hz, n values a row
+  int n = 0;                           // place cells (place.grid_n^2)
+  explicit RateSeries(int n_place = 0) : n(n_place) {}
   void add(double time, const double* rates);
 };
 
@@ -37,7 +39,7 @@ struct ReplaySequence {
 };
 
 // t_on: reward onset; t_inj: injection onset (the analysis window is [t_inj, t_end)); injection:
-// the injected place input (100 values, A).
+// the injected place input (s.n values, A).
 ReplaySequence analyse_replay(const RateSeries& s, double t_on, double t_inj, double t_end, const double* injection,
                               const ReplayCriteria& c = {});
 

@@ -17,9 +17,6 @@
 
 namespace revreplay::sim {
 
-using model::kAction;
-using model::kPlace;
-using model::kSyn;
 
 namespace {
 
@@ -65,7 +62,7 @@ struct Snapshots {
 class TraceDriver {
  public:
   TraceDriver(const model::Network& net, const TraceSpec& spec, TraceSink& sink, Engine& eng)
-      : sink_(sink), eng_(eng), snaps_(spec.snapshot_times), replay_draws_(Rng(spec.seed, {streams::kTraceReplay})),
+      : sink_(sink), eng_(eng), nsyn_(net.n_syn()), snaps_(spec.snapshot_times), replay_draws_(Rng(spec.seed, {streams::kTraceReplay})),
         rng_(spec.seed, {streams::kTraceDecisions}), dm_(net, rng_) {
     eng_.set_replay_draws(&replay_draws_);
   }
@@ -95,14 +92,15 @@ class TraceDriver {
   }
   void finish(TraceResult& res) {
     const double* W = eng_.weights();
-    res.W_final.assign(W, W + kSyn);
+    res.W_final.assign(W, W + nsyn_);
     const double* e = eng_.eligibility();
-    res.e_final.assign(e, e + kSyn);
+    res.e_final.assign(e, e + nsyn_);
   }
 
  private:
   TraceSink& sink_;
   Engine& eng_;
+  int nsyn_;  // synapses (the weights' and the eligibility's length)
   Snapshots snaps_;
   ReplayDraws replay_draws_;
   Rng rng_;
@@ -300,9 +298,10 @@ std::vector<double> random_weights(const model::Network& net, std::uint64_t seed
 }
 
 std::vector<double> random_weights(const model::Network& net, Rng& rng) {
-  std::vector<double> W(kSyn);
-  for (int i = 0; i < kAction; ++i)
-    for (int j = 0; j < kPlace; ++j) W[std::size_t(j) * kAction + i] = rng.uniform();
+  const int na = net.n_action(), np = net.n_place();
+  std::vector<double> W(std::size_t(net.n_syn()));
+  for (int i = 0; i < na; ++i)
+    for (int j = 0; j < np; ++j) W[std::size_t(j) * na + i] = rng.uniform();
   net.normalise_weights(W.data(), true);
   return W;
 }

@@ -11,9 +11,6 @@
 #include "sim/trace.hpp"
 
 using namespace revreplay;
-using model::kAction;
-using model::kPlace;
-using model::kSyn;
 
 namespace {
 
@@ -21,6 +18,7 @@ void run(benchmark::State& state, int slots, bool moving) {
   const model::Params p = io::resolve("reference", {}).params;
   const model::Network net(p);
   const model::Layout& L = net.layout();
+  const int kPlace = net.n_place(), kAction = net.n_action(), kSyn = net.n_syn();
   const std::vector<double> W = sim::random_weights(net, 1);
   std::vector<double> full(net.size());
   net.initial_state(full.data(), W.data());
@@ -59,7 +57,7 @@ void run(benchmark::State& state, int slots, bool moving) {
   }
   std::vector<unsigned char> clipped(kSyn, 0);
   d.w_clipped = moving ? clipped.data() : nullptr;
-  model::Workspace ws;
+  model::Workspace ws = net.workspace();
   for (auto _ : state) {
     net.rhs(y.data(), ydot.data(), d, ws, cols);
     benchmark::DoNotOptimize(ydot.data());

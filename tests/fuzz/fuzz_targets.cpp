@@ -44,7 +44,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 #elif defined(FUZZ_TRAJECTORY)
   guarded([&] { revreplay::io::parse_trajectory(text, "fuzz.csv"); });
 #elif defined(FUZZ_WEIGHTS)
-  guarded([&] { revreplay::io::parse_weights(text, "fuzz.csv"); });
+  guarded([&] { revreplay::io::parse_weights(text, "fuzz.csv", revreplay::model::kDefaultAction, revreplay::model::kDefaultGrid * revreplay::model::kDefaultGrid); });
 #elif defined(FUZZ_SWEEP)
   guarded([&] { revreplay::experiment::parse_sweep(text, "fuzz.ini"); });
 #elif defined(FUZZ_PART)

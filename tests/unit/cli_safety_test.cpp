@@ -638,7 +638,7 @@ TEST(Edges, WeightNormsNeitherOverflowNorUnderflow) {
     csv += "\n";
   }
   write_file(tmp.str("w.csv"), csv);
-  const std::vector<double> W0 = io::read_weights(tmp.str("w.csv"));
+  const std::vector<double> W0 = io::read_weights(tmp.str("w.csv"), test::kAction, test::kPlace);
   for (const std::string integ : {"euler", "cvode"}) {
     const std::string out = tmp.str("t_" + integ);
     std::string err;
@@ -647,7 +647,7 @@ TEST(Edges, WeightNormsNeitherOverflowNorUnderflow) {
                             &err),
               0)
         << err;
-    const std::vector<double> W = io::read_weights(out + "/weights_final.csv");
+    const std::vector<double> W = io::read_weights(out + "/weights_final.csv", test::kAction, test::kPlace);
     ASSERT_EQ(W.size(), 72u * 100u);
     int normalised = 0, huge_normalised = 0;
     for (std::size_t j = 0; j < 100; ++j) {

@@ -21,14 +21,14 @@ struct ActivityLog final : sim::ExperimentObserver {
     int trial;
     double t, x, y, angle, magnitude;
     int reward;
-    std::array<double, model::kPlace> rates;
+    std::array<double, test::kPlace> rates;
   };
   std::vector<Row> rows;
   std::vector<std::pair<double, std::string>> events;
   double activity_interval() const override { return dt; }
   void activity(const sim::ExperimentSpec&, int trial, const sim::ActivitySample& a) override {
     Row r{trial, a.t, a.pose.x, a.pose.y, a.action_angle, a.action_magnitude, a.reward, {}};
-    std::copy(a.rates, a.rates + model::kPlace, r.rates.begin());
+    std::copy(a.rates, a.rates + test::kPlace, r.rates.begin());
     rows.push_back(r);
   }
   void event(const sim::ExperimentSpec&, int, double t, const std::string& name) override { events.emplace_back(t, name); }

@@ -11,9 +11,9 @@
 #include "test_support.hpp"
 
 using namespace revreplay;
-using model::kAction;
-using model::kPlace;
-using model::kSyn;
+using test::kAction;
+using test::kPlace;
+using test::kSyn;
 
 namespace {
 
@@ -131,7 +131,7 @@ TEST(Network, RightHandSideByHand) {
   dr.y = y;
   dr.lambda = 1.0;
   dr.reward = 0.0;
-  model::Workspace ws;
+  model::Workspace ws = net.workspace();
   net.rhs(s.data(), d.data(), dr, ws);
   // tau_I dI/dt = -I + psi * lambda * sum w x D F + P
   EXPECT_NEAR(d[L.I + 0], (-12.0 + 0.0 + 5.0) / 0.05, 1e-9);
@@ -165,7 +165,7 @@ TEST(Network, WeightFlowStaysOnTheUnitSphereAndNonNegative) {
   dr.place_input = P;
   dr.y = y;
   dr.reward = 1.0;
-  model::Workspace ws;
+  model::Workspace ws = net.workspace();
   net.rhs(s.data(), d.data(), dr, ws);
   const double k = 0.01 / (0.1 * 0.1);
   for (int j = 0; j < kPlace; ++j) {
@@ -223,7 +223,7 @@ TEST(Network, SteadyStateWithoutInput) {
   dr.place_input = P;
   dr.y = y;
   dr.lambda = 1.0;
-  model::Workspace ws;
+  model::Workspace ws = net.workspace();
   net.rhs(s.data(), d.data(), dr, ws);
   for (int k = 0; k < kPlace; ++k) {
     EXPECT_EQ(d[L.I + k], 0.0);
@@ -240,7 +240,7 @@ struct MaxDrive final : integrate::System {
   const model::Network& net;
   std::array<double, kPlace> P{};
   std::array<double, kAction> y{};
-  model::Workspace ws;
+  model::Workspace ws = net.workspace();
   explicit MaxDrive(const model::Network& n) : net(n) { P.fill(400.0); }
   int size() const override { return net.size(); }
   void rhs(double, const double* s, double* d) override {

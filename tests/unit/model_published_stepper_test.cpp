@@ -11,9 +11,9 @@
 #include "test_support.hpp"
 
 using namespace revreplay;
-using model::kAction;
-using model::kPlace;
-using model::kSyn;
+using test::kAction;
+using test::kPlace;
+using test::kSyn;
 
 namespace {
 
@@ -79,7 +79,7 @@ TEST(PublishedStepper, MatchesTheIndependentOracleTo1e12) {
   const model::Params p = test::preset("reference", {"learn.tau_e=0.2", "learn.eta=0.1", "numerics.integrator=euler"});
   const model::Network net(p);
   const std::vector<sim::TrajectoryRow> rows = io::read_trajectory(dir + "trajectory.csv");
-  const std::vector<double> W0 = io::read_weights(dir + "weights.csv");
+  const std::vector<double> W0 = io::read_weights(dir + "weights.csv", kAction, kPlace);
   test::MemorySink sink;
   sim::TraceSpec spec;
   const sim::TraceResult res = sim::run_trace(net, rows, W0.data(), spec, sink);

@@ -15,7 +15,7 @@
 #include "test_support.hpp"
 
 using namespace revreplay;
-using model::kPlace;
+using test::kPlace;
 namespace replay = model::replay;
 
 namespace {

@@ -9,7 +9,7 @@
 #include "model/params.hpp"
 #include "model/weight_flow.hpp"
 
-using revreplay::model::kAction;
+constexpr int kAction = revreplay::model::kDefaultAction;  // the default network's action cells
 
 namespace {
 
@@ -110,7 +110,7 @@ TEST(WeightFlow, GreatCircleWithClipsMatchesFineIntegration) {
     for (double A : {0.01, 0.1, 0.5, 2.0}) {
       const Case c = random_case(seed, 0.6);
       Col closed = c.w;
-      const int clips = revreplay::model::flow_column_l2(closed.data(), c.v.data(), A);
+      const int clips = revreplay::model::flow_column_l2(kAction, closed.data(), c.v.data(), A);
       total_clips += clips;
       const Col ref = integrate(c.w, c.v, A, 1e-3);
       double d = 0;
@@ -133,16 +133,16 @@ TEST(WeightFlow, ComposesOverSplitIntervals) {
   // cleanly from any point, clips included).
   const Case c = random_case(7, 0.7);
   Col once = c.w, twice = c.w;
-  revreplay::model::flow_column_l2(once.data(), c.v.data(), 1.3);
-  revreplay::model::flow_column_l2(twice.data(), c.v.data(), 0.4);
-  revreplay::model::flow_column_l2(twice.data(), c.v.data(), 0.9);
+  revreplay::model::flow_column_l2(kAction, once.data(), c.v.data(), 1.3);
+  revreplay::model::flow_column_l2(kAction, twice.data(), c.v.data(), 0.4);
+  revreplay::model::flow_column_l2(kAction, twice.data(), c.v.data(), 0.9);
   for (int i = 0; i < kAction; ++i) EXPECT_NEAR(once[i], twice[i], 1e-13) << i;
 }
 
 TEST(WeightFlow, ConvergesToTheNormalisedPositivePushAndHandlesDegenerateColumns) {
   Case c = random_case(11, 0.5);
   Col w = c.w;
-  revreplay::model::flow_column_l2(w.data(), c.v.data(), 1e3);
+  revreplay::model::flow_column_l2(kAction, w.data(), c.v.data(), 1e3);
   // Long flow: the direction of the free push, restricted to its positive part.
   Col target(kAction, 0.0);
   for (int i = 0; i < kAction; ++i) target[i] = std::max(c.v[i], 0.0);
@@ -150,21 +150,21 @@ TEST(WeightFlow, ConvergesToTheNormalisedPositivePushAndHandlesDegenerateColumns
   for (int i = 0; i < kAction; ++i) EXPECT_NEAR(w[i], target[i] / n, 1e-9) << i;
   // A zero push, a zero column and a column parallel to the push do not move.
   Col zero(kAction, 0.0), a = c.w;
-  revreplay::model::flow_column_l2(a.data(), zero.data(), 5.0);
+  revreplay::model::flow_column_l2(kAction, a.data(), zero.data(), 5.0);
   EXPECT_EQ(a, c.w);
   Col z = zero;
-  revreplay::model::flow_column_l2(z.data(), c.v.data(), 5.0);
+  revreplay::model::flow_column_l2(kAction, z.data(), c.v.data(), 5.0);
   EXPECT_EQ(z, zero);
   Col p = target, q = target;
   for (double& x : p) x /= n;
   for (double& x : q) x /= n;
-  revreplay::model::flow_column_l2(p.data(), c.v.data(), 5.0);
+  revreplay::model::flow_column_l2(kAction, p.data(), c.v.data(), 5.0);
   for (int i = 0; i < kAction; ++i) EXPECT_NEAR(p[i], q[i], 1e-15);
 }
 
 TEST(WeightFlow, UnconstrainedFlowIsLinear) {
   Col w(kAction, 0.5), v(kAction);
   for (int i = 0; i < kAction; ++i) v[i] = i - 30.0;
-  revreplay::model::flow_column_l1(w.data(), v.data(), 0.25);
+  revreplay::model::flow_column_l1(kAction, w.data(), v.data(), 0.25);
   for (int i = 0; i < kAction; ++i) EXPECT_DOUBLE_EQ(w[i], 0.5 + 0.25 * (i - 30.0));
 }

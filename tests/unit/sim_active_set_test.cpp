@@ -10,9 +10,9 @@
 #include "test_support.hpp"
 
 using namespace revreplay;
-using model::kAction;
-using model::kPlace;
-using model::kSyn;
+using test::kAction;
+using test::kPlace;
+using test::kSyn;
 
 namespace {
 

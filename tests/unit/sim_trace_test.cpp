@@ -8,9 +8,9 @@
 #include "test_support.hpp"
 
 using namespace revreplay;
-using model::kAction;
-using model::kPlace;
-using model::kSyn;
+using test::kAction;
+using test::kPlace;
+using test::kSyn;
 
 namespace {
 
@@ -64,7 +64,7 @@ namespace {
 
 struct Final {
   std::vector<double> W, e;
-  std::vector<std::array<double, kPlace>> rates;
+  std::vector<std::vector<double>> rates;
 };
 
 Final final_state(const std::vector<std::string>& overrides, double t_stop) {

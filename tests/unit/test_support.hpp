@@ -26,6 +26,12 @@ extern char** environ;
 
 namespace revreplay::test {
 
+// The default network's size (place.grid_n = 10, action.count = 72): what the tests written for
+// the published network index with. Other sizes: model::Network::n_place() and friends.
+inline constexpr int kPlace = model::kDefaultGrid * model::kDefaultGrid;
+inline constexpr int kAction = model::kDefaultAction;
+inline constexpr int kSyn = kPlace * kAction;
+
 inline std::string source(const std::string& rel) { return std::string(REVREPLAY_SOURCE_DIR) + "/" + rel; }
 inline std::string binary() { return REVREPLAY_BINARY; }
 
@@ -33,25 +39,26 @@ inline model::Params preset(const std::string& name, const std::vector<std::stri
   return io::resolve(name, overrides).params;
 }
 
-// Keeps every sample in memory (rates, and everything else for the last sample).
+// Keeps every sample in memory (rates, and everything else for the last sample), for a network
+// of n_place place cells and n_action action cells (the default network unless given).
 struct MemorySink final : sim::TraceSink {
+  explicit MemorySink(int n_place = kPlace, int n_action = kAction) : rates(n_place), np(n_place), na(n_action) {}
+  explicit MemorySink(const model::Network& net) : MemorySink(net.n_place(), net.n_action()) {}
   sim::RateSeries rates;
-  std::vector<std::array<double, model::kPlace>> I, psi, D, F, place;
-  std::vector<std::array<double, model::kAction>> ytilde, y;
+  int np, na;
+  std::vector<std::vector<double>> I, psi, D, F, place;
+  std::vector<std::vector<double>> ytilde, y;
   std::vector<std::pair<double, std::string>> events;
   void sample(const sim::TraceSample& s) override {
     rates.add(s.t, s.x);
-    auto put = [](auto& v, const double* p) {
-      v.emplace_back();
-      std::copy(p, p + v.back().size(), v.back().begin());
-    };
-    put(I, s.I);
-    put(psi, s.psi);
-    put(D, s.D);
-    put(F, s.F);
-    put(place, s.place_input);
-    put(ytilde, s.ytilde);
-    put(y, s.y);
+    auto put = [](auto& v, const double* p, int n) { v.emplace_back(p, p + n); };
+    put(I, s.I, np);
+    put(psi, s.psi, np);
+    put(D, s.D, np);
+    put(F, s.F, np);
+    put(place, s.place_input, np);
+    put(ytilde, s.ytilde, na);
+    put(y, s.y, na);
   }
   void event(double t, const std::string& name) override { events.emplace_back(t, name); }
   void snapshot(std::size_t, double, const double*, const double*) override {}

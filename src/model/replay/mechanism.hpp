@@ -28,7 +28,7 @@ namespace revreplay::model::replay {
 // (consecutive duplicates removed). Keeps the last kCapacity visits (no allocation).
 class Path {
  public:
-  static constexpr int kCapacity = kPlace;
+  static constexpr int kCapacity = 100;  // (the default network's cell count; independent of place.grid_n)
   void clear() { count_ = 0; }
   void visit(int cell) {
     if (count_ > 0 && back() == cell) return;
