@@ -8,8 +8,8 @@ import numpy as np
 
 __version__: str
 git_revision: str
-n_place: int
-n_action: int
+n_place: int   # the default network's size (place.grid_n = 10); arrays follow the parameters
+n_action: int  # the default action.count (72)
 
 class NumericalError(ArithmeticError): ...
 

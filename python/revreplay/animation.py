@@ -279,11 +279,13 @@ class Trial:
 
 
 def grid_spacing(cells, cfg):
-    if cfg["spacing"]:
-        return cfg["spacing"]
-    d = np.hypot(*(cells[:, None, :] - cells[None, :, :]).transpose(2, 0, 1))
-    d = d[d > 1e-9]
-    return float(d.min()) if d.size else 0.2
+    """The spacing of the place-field grid the run used, read off its field centres (written by
+    the simulator, which scales place.grid_spacing with arena.radius and place.grid_n by one rule,
+    docs/model.md §N1), so a drawing follows any grid; place.grid_spacing only without centres."""
+    xs = np.unique(np.round(np.asarray(cells, dtype=float)[:, 0], 9)) if len(cells) else np.array([])
+    if xs.size > 1:
+        return float(np.round(np.diff(xs).min(), 12))
+    return cfg["spacing"] or 0.2
 
 
 # ---------------------------------------------------------------------------------------------

@@ -65,8 +65,9 @@ class MazeEnv(_Base):
     dtype        of the observations and the action space: np.float32 (default) or np.float64.
 
     observation_space  Dict(pose = Box([-R, -R, 0], [R, R, 2 pi]) (x, y in m, theta in rad),
-                       rates = Box(0, place.rate_max, (100,)) (place-cell rates, Hz; cell = row * 10
-                       + col, row 0 north, col 0 west: env.cells holds the centres)).
+                       rates = Box(0, place.rate_max, (N,)) (place-cell rates, Hz; N = place.grid_n^2,
+                       100 by default; cell = row * n + col, row 0 north, col 0 west: env.cells
+                       holds the centres)).
     action_space       Box(0, 2 pi, (1,)): the target heading (any finite angle is taken, wrapped).
     reward             1.0 when the robot reaches the goal, else 0.0.
     terminated         the goal was reached (the reward period, with replay, has run);
@@ -86,7 +87,7 @@ class MazeEnv(_Base):
     reset(options=)    {"start": (x, y, theta)}: the next trial's start pose; {"goal": (x, y)}:
                        the goal square (half width goal.half_width) from the next trial on (a new
                        experiment forgets it). Checked: where the robot can stand, can reach.
-    env.weights        the weights (72, 100) at the last trial boundary (its start, or the end
+    env.weights        the weights (A, N) (action.count x place.grid_n^2; (72, 100) by default) at the last trial boundary (its start, or the end
                        of the trial just over). close() stops the simulation; afterwards reset()
                        and step() raise RuntimeError. A MazeEnv pickles and copies (copy.deepcopy)
                        by replaying its seed and actions: the copy is in the same state, bit for bit.
@@ -124,7 +125,7 @@ class MazeEnv(_Base):
         R, top = self.config["arena.radius"], self.config["place.rate_max"]
         self.observation_space = spaces.Dict({
             "pose": spaces.Box(np.array([-R, -R, 0.0]), np.array([R, R, TWO_PI]), dtype=self.dtype),
-            "rates": spaces.Box(0.0, top, shape=(core.n_place,), dtype=self.dtype)})
+            "rates": spaces.Box(0.0, top, shape=(len(self.cells),), dtype=self.dtype)})
         self.action_space = spaces.Box(0.0, TWO_PI, shape=(1,), dtype=self.dtype)
         if self._seed is not None:
             self._np_random, self._np_random_seed = _np_random(self._seed)
@@ -174,7 +175,7 @@ class MazeEnv(_Base):
 
     @property
     def weights(self):
-        """The weights (72 action cells x 100 place cells) at the last trial boundary (None before reset)."""
+        """The weights (action.count x place.grid_n^2: 72 action cells x 100 place cells by default) at the last trial boundary (None before reset)."""
         return self._core.weights()
 
     # ---- copies: the same seed and actions again

@@ -146,21 +146,24 @@ std::vector<double> parse_weights(const std::string& text, const std::string& pa
   {  // The shape first: a file of another network's size is refused as such.
     std::istringstream f(text);
     std::string line;
-    int n = 0, rows = 0;
+    int n = 0, rows = 0, first = 0;
     std::size_t cols = 0;
     while (std::getline(f, line)) {
       ++n;
       if (trim(line).empty()) continue;
       const std::size_t c = split(line).size();
-      if (rows == 0) cols = c;
+      if (rows == 0) cols = c, first = n;
       else if (c != cols)
         throw InputError(path + ":" + std::to_string(n) + ": " + std::to_string(c) + " values, the first row has " +
                          std::to_string(cols) + " (expected " + shape + ")");
       ++rows;
     }
-    if (rows != kAction || cols != std::size_t(kPlace))
-      throw InputError(path + ": a weights matrix of " + std::to_string(rows) + " rows x " + std::to_string(cols) +
-                       " columns, expected " + shape);
+    const std::string found = "a weights matrix of " + std::to_string(rows) + " rows x " + std::to_string(cols) +
+                              " columns, expected " + shape;
+    if (rows > 0 && cols != std::size_t(kPlace))  // (at its first row, where the count is wrong)
+      throw InputError(path + ":" + std::to_string(first) + ": " + std::to_string(cols) + " values, expected " +
+                       std::to_string(kPlace) + ": " + found);
+    if (rows != kAction) throw InputError(path + ": " + found);
   }
   std::istringstream f(text);
   std::vector<double> W(std::size_t(kAction) * kPlace);

@@ -76,7 +76,7 @@ struct ActivitySample {
   double t = 0;                 // experiment clock (robot seconds, continuing across trials)
   body::Pose pose;
   int reward = 0;               // 0 exploring, +1 reward period at the goal, -1 wall manoeuvre
-  const double* rates = nullptr;  // (100) place-cell rates x, Hz
+  const double* rates = nullptr;  // (N) place-cell rates x, Hz
   double action_angle = 0;      // population vector of the noise-free action means y~ (rad, [0, 2pi))
   double action_magnitude = 0;
 };
@@ -86,7 +86,7 @@ struct DecisionPoint {
   double t = 0;              // experiment clock
   double explore_time = 0;   // the trial's clock (exploration time so far)
   body::Pose pose;
-  const double* rates = nullptr;  // (100) place-cell rates, Hz
+  const double* rates = nullptr;  // (N) place-cell rates, Hz
   double network_target = 0;      // the target heading the network (or its random walk) chose, rad
   double network_magnitude = 0;   // |population vector of y~|
   bool random_walk = false;       // the semi-random walk chose it
