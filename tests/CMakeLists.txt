@@ -77,7 +77,9 @@ if(TARGET revreplay_python)
   add_test(NAME Python.NotebookUse
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/notebook_test.py $<TARGET_FILE:revreplay> ${PROJECT_SOURCE_DIR})
   add_test(NAME Python.StubsMatchTheModule COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/stubs_test.py)
-  set_tests_properties(Python.GymnasiumConformance Python.NotebookUse Python.StubsMatchTheModule PROPERTIES
+  # Issue 24: the module at other network sizes (place.grid_n, action.count): arrays, run, MazeEnv.
+  add_test(NAME Python.OtherNetworkSizes COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/sizes_test.py)
+  set_tests_properties(Python.GymnasiumConformance Python.NotebookUse Python.StubsMatchTheModule Python.OtherNetworkSizes PROPERTIES
                        ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MPLBACKEND=Agg" TIMEOUT 600)
   add_test(NAME Python.PipInstallInAVenv
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/pip_install_test.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR})

@@ -32,7 +32,7 @@ from . import _args as A
 from ._args import _core
 
 __all__ = ["params", "param_table", "trace", "run", "MazeEnv", "NumericalError", "Interrupted", "animate", "plot",
-           "results", "spaces", "__version__", "CELL_GRID"]
+           "results", "spaces", "__version__", "CELL_GRID", "cell_grid"]
 
 if _core is not None:
     __version__ = _core.__version__
@@ -53,8 +53,17 @@ else:
 
 # The place cells' grid: CELL_GRID[row, col] is the cell at grid row `row` (0 north) and column
 # `col` (0 west), so cell = row * 10 + col; the centres (x, y, m) are trace()["cells"],
-# activity["cells"] and MazeEnv.cells.
+# activity["cells"] and MazeEnv.cells. N_PLACE, N_ACTION and CELL_GRID are the default network's
+# (place.grid_n = 10, action.count = 72); every array follows the parameters of its call, and
+# cell_grid(n) is the grid of place.grid_n = n (cell = row * n + col).
 CELL_GRID = np.arange(100).reshape(10, 10)
+
+
+def cell_grid(n=10):
+    """cell_grid(n)[row, col]: the place cell at grid row `row` (0 north) and column `col` (0 west)
+    of the n x n grid (place.grid_n = n): row * n + col."""
+    n = int(n)
+    return np.arange(n * n).reshape(n, n)
 CELL_ORDER = "cell = row * 10 + col; row 0 is the northernmost (largest y), col 0 the westernmost (smallest x)"
 
 
@@ -138,10 +147,11 @@ def trace(trajectory, weights=None, preset: str = "reference", integrator: str |
     Raises TypeError for an unknown keyword or an argument of the wrong type, ValueError for a bad
     trajectory (naming its row) or an argument out of range, NumericalError if a value turns
     non-finite.
-    Returns a dict of numpy arrays: t (T), rates, currents, psi, stp_d, stp_f, place_input (T, 100),
-    action_mean (y~) and action (y) (T, 72), weights_final and elig_final (72, 100), event_t and
-    event_name (the events), snapshots [(t, W, e)], stats, cells (100, 2: the place cells' field
-    centres, m; column j of the (T, 100) arrays is cell j, CELL_GRID gives the grid order) and
+    Returns a dict of numpy arrays: t (T), rates, currents, psi, stp_d, stp_f, place_input (T, N),
+    action_mean (y~) and action (y) (T, A), weights_final and elig_final (A, N), event_t and
+    event_name (the events), snapshots [(t, W, e)], stats, cells (N, 2: the place cells' field
+    centres, m; column j of the (T, N) arrays is cell j, cell_grid(place.grid_n) gives the grid
+    order) and
     attrs (what `revreplay trace`'s manifest.json records: build, preset, overrides, seed,
     config, params_sha256, run: integrator, samples, sample_dt, simulated_seconds,
     exploration_seconds, reward_seconds, wall_seconds, real_time_factor). Equal, bit for bit, to

@@ -80,9 +80,15 @@ Network::Network(const Params& p)
 }
 
 namespace {
-REVREPLAY_HOT void place_input_kernel(int n, double px, double py, double k, double amp, const double* cx, const double* cy,
-                                      double* out) {
-  double ex[kMaxGrid], ey[kMaxGrid];
+#define RR_INLINE inline __attribute__((always_inline))
+// The published grid side and cell count: the fast paths' compile-time trip counts.
+constexpr int kG10 = kDefaultGrid, kN100 = kDefaultGrid * kDefaultGrid;
+
+template <int NG>
+RR_INLINE void place_input_body(int ng, double px, double py, double k, double amp, const double* cx, const double* cy,
+                                double* out) {
+  const int n = NG > 0 ? NG : ng;
+  double ex[NG > 0 ? NG : kMaxGrid], ey[NG > 0 ? NG : kMaxGrid];
 #pragma omp simd
   for (int c = 0; c < n; ++c) {
     const double d = px - cx[c];
@@ -96,6 +102,27 @@ REVREPLAY_HOT void place_input_kernel(int n, double px, double py, double k, dou
   for (int r = 0; r < n; ++r)
 #pragma omp simd
     for (int c = 0; c < n; ++c) out[r * n + c] = ey[r] * ex[c];
+}
+REVREPLAY_HOT void place_input_kernel(int n, double px, double py, double k, double amp, const double* cx, const double* cy,
+                                      double* out) {
+  if (n == kG10) place_input_body<kG10>(n, px, py, k, amp, cx, cy, out);
+  else place_input_body<0>(n, px, py, k, amp, cx, cy, out);
+}
+
+template <int NP>
+RR_INLINE void rate_body(int np, double alpha, double eps, double top, const double* I, double* x) {
+  const int n = NP > 0 ? NP : np;
+#pragma omp simd
+  for (int j = 0; j < n; ++j) x[j] = std::clamp(alpha * (I[j] - eps), 0.0, top);
+}
+
+template <int NP>
+RR_INLINE int collect_body(int np, const double* x, int* active) {
+  const int N = NP > 0 ? NP : np;
+  int n = 0;
+  for (int j = 0; j < N; ++j)
+    if (x[j] > 0.0) active[n++] = j;
+  return n;
 }
 }  // namespace
 
@@ -113,7 +140,6 @@ void Network::place_input(double px, double py, double* out) const {
 namespace {
 // The kernels over the action cells: KA = the count known at compile time (72, the fast path),
 // or 0 (the count na at run time). Inlined into the REVREPLAY_HOT callers, which dispatch once.
-#define RR_INLINE inline __attribute__((always_inline))
 template <int KA>
 RR_INLINE int count(int na) {
   return KA > 0 ? KA : na;
@@ -296,9 +322,8 @@ void Network::heading_code(double theta, double* out) const {
 }
 
 void Network::rate(const double* I, double* x) const {
-#pragma omp simd
-  for (int j = 0; j < np_; ++j)
-    x[j] = std::clamp(p_.alpha * (I[j] - p_.epsilon), 0.0, p_.rate_max);
+  if (np_ == kN100) rate_body<kN100>(np_, p_.alpha, p_.epsilon, p_.rate_max, I, x);
+  else rate_body<0>(np_, p_.alpha, p_.epsilon, p_.rate_max, I, x);
 }
 
 double Network::sigmoid_arg(double wx) const {
@@ -307,11 +332,8 @@ double Network::sigmoid_arg(double wx) const {
 
 
 int Network::collect_active(const double* x, Workspace& ws) const {
-  int n = 0;
-  for (int j = 0; j < np_; ++j)
-    if (x[j] > 0.0) ws.active[std::size_t(n++)] = j;
-  ws.n_active = n;
-  return n;
+  ws.n_active = np_ == kN100 ? collect_body<kN100>(np_, x, ws.active.data()) : collect_body<0>(np_, x, ws.active.data());
+  return ws.n_active;
 }
 
 void Network::action_mean(const double* W, const double* x, Workspace& ws, double* ytilde) const {

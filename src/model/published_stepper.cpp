@@ -151,16 +151,24 @@ void PublishedStepper::freeze_tag() {
 
 void PublishedStepper::step(const StepDrive& d) { step_impl(d); }
 
+// The iteration for the published size (100 place cells, 72 action cells: constant trip counts)
+// or any other (run-time counts); the same operations in the same order.
 void PublishedStepper::step_impl(const StepDrive& d) {
+  if (np_ == kDefaultGrid * kDefaultGrid && na_ == kDefaultAction) step_body<kDefaultGrid * kDefaultGrid, kDefaultAction>(d);
+  else step_body<0, 0>(d);
+}
+
+template <int NP, int NA>
+inline __attribute__((always_inline)) void PublishedStepper::step_body(const StepDrive& d) {
   const Params& p = p_;
   const double dt = p.dt;
 
   // Previous values x', D', F' are needed by steps 3, 4, the recurrent input and the
   // eligibility; keep x' (the only one overwritten before its last use).
-  const int kPlace = np_, kAction = na_;
-  std::copy(x_.begin(), x_.end(), xp_.begin());
-  std::copy(yt_.begin(), yt_.end(), ytp_.begin());
-  std::copy(y_.begin(), y_.end(), yp_.begin());
+  const int kPlace = NP > 0 ? NP : np_, kAction = NA > 0 ? NA : na_;
+  for (int j = 0; j < kPlace; ++j) xp_[j] = x_[j];
+  for (int i = 0; i < kAction; ++i) ytp_[i] = yt_[i];
+  for (int i = 0; i < kAction; ++i) yp_[i] = y_[i];
   const std::vector<double>& xp = xp_;
   const double* ytp = ytp_.data();
   const double* yp = yp_.data();

@@ -93,6 +93,8 @@ class PublishedStepper {
  private:
   // (step's body; its own name so that it can be compiled per CPU, common/cpu_dispatch.hpp)
   REVREPLAY_HOT void step_impl(const StepDrive& d);
+  template <int NP, int NA>
+  inline __attribute__((always_inline)) void step_body(const StepDrive& d);  // (inlined into step_impl: NP, NA = the size, or 0: np_, na_)
   REVREPLAY_HOT void update_column(int j, double cs);
   REVREPLAY_HOT void decay_and_accumulate(const double* g, const double* xp, double dt);
 
