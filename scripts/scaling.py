@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """How the cost grows with the network: reads revreplay_bench's JSON output of the Scaling
 benchmarks (tests/bench/bench_scaling.cpp) and prints a markdown table of CPU seconds per
-simulated second, per engine and phase, against the place cells N (at A = 72) and the action
+simulated second, per engine and phase (and for the whole trace: the integration plus building
+the engine and the transitions at the phase changes), against the place cells N (at A = 72) and the action
 cells A (at N = 100), with the exponent b of cost ~ N^b (and ~ A^b) fitted by least squares on
 log-log.
 
@@ -12,7 +13,8 @@ import json
 import math
 import sys
 
-PHASES = (("explore", "cpu_s_per_sim_s_explore"), ("reward", "cpu_s_per_sim_s_reward"))
+PHASES = (("explore", "cpu_s_per_sim_s_explore"), ("reward", "cpu_s_per_sim_s_reward"),
+          ("whole trace", "cpu_s_per_sim_s_whole"))
 
 
 def fit_exponent(xs, ys):
@@ -51,7 +53,8 @@ def main(argv):
     Ns = sorted({k[1] for k in rows if k[2] == 72})
     As = sorted({k[2] for k in rows if k[1] == 100})
     out = []
-    head = ["engine", "phase"] + ["N = %d" % n for n in Ns] + ["b (N)"] + ["A = %d" % a for a in As if a != 72] + ["b (A)"]
+    head = (["engine", "phase"] + ["N = %d" % n for n in Ns] + ["b (N)", "b (last two N)"] +
+            ["A = %d" % a for a in As if a != 72] + ["b (A)"])
     out.append("| " + " | ".join(head) + " |")
     out.append("|" + "---|" * len(head))
     for e in engines:
@@ -61,11 +64,13 @@ def main(argv):
             bn = fit_exponent([n for n, c in zip(Ns, cn) if c], [c for c in cn if c])
             ba = fit_exponent([a for a, c in zip(As, ca) if c], [c for c in ca if c])
             cell = lambda v: "%.3g" % v if v is not None else ""  # noqa: E731
-            line = [e, phase] + [cell(c) for c in cn] + [("%.2f" % bn) if bn is not None else ""]
+            last = fit_exponent(Ns[-2:], cn[-2:]) if len(Ns) >= 2 and all(cn[-2:]) else None
+            line = [e, phase] + [cell(c) for c in cn] + [("%.2f" % bn) if bn is not None else "",
+                                                         ("%.2f" % last) if last is not None else ""]
             line += [cell(c) for a, c in zip(As, ca) if a != 72] + [("%.2f" % ba) if ba is not None else ""]
             out.append("| " + " | ".join(line) + " |")
     print("CPU s per simulated s (columns N: A = 72, constant field density; columns A: N = 100);"
-          " b: the fitted exponent of cost ~ N^b (A^b)\n")
+          " b: the exponent of cost ~ N^b (A^b) fitted on all points, and between the last two N\n")
     print("\n".join(out))
     # The active set's size beside the full state (CVODE): what it integrates.
     if any(k[0] == "cvode" for k in rows):

@@ -15,6 +15,7 @@
 //   /usr/bin/python3 scripts/scaling.py scaling.json
 #include <benchmark/benchmark.h>
 
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,12 @@
 using namespace revreplay;
 
 namespace {
+
+double thread_cpu() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 
 struct NullSink final : sim::TraceSink {
   void sample(const sim::TraceSample&) override {}
@@ -59,10 +66,12 @@ void run(benchmark::State& state, const Engine& eng, int grid, int actions) {
   NullSink sink;
   sim::TraceSpec spec;
   spec.sample_dt = 1000.0;  // measure the integration, not the recording
-  double es = 0, rs = 0, ec = 0, rc = 0, state_size = 0;
+  double es = 0, rs = 0, ec = 0, rc = 0, state_size = 0, whole = 0;
   long steps = 0;
   for (auto _ : state) {
+    const double c0 = thread_cpu();
     const sim::TraceResult r = sim::run_trace(net, path(), W0.data(), spec, sink);
+    whole += thread_cpu() - c0;
     es += r.explore_seconds;
     rs += r.reward_seconds;
     ec += r.explore_cpu;
@@ -76,20 +85,25 @@ void run(benchmark::State& state, const Engine& eng, int grid, int actions) {
   state.counters["cpu_s_per_sim_s"] = (ec + rc) / (es + rs);
   state.counters["cpu_s_per_sim_s_explore"] = ec / es;
   state.counters["cpu_s_per_sim_s_reward"] = rc / rs;
+  // The whole trace: the integration plus building the engine (its full-size arrays, CVODE's
+  // vectors) and the transitions at the phase changes (the tag, the resets: A x N each).
+  state.counters["cpu_s_per_sim_s_whole"] = whole / (es + rs);
   state.counters["steps_per_sim_s"] = double(steps) / (es + rs);
   state.counters["mean_state"] = state_size;  // values integrated (the active set's mean size)
   state.counters["full_state"] = net.size();
 }
 
-// Iterations sized so that the whole set runs in about a minute on one core: the largest
-// networks once, the smallest for 0.3 s.
+// Iterations sized so that the whole set runs in well under a minute on one core: the largest
+// networks twice, the smaller for 0.5 s. (The counters time the integration only, as the
+// trace's phase clocks do: building the engine - its full-size arrays, CVODE's vectors - and the
+// transitions at the phase changes are outside them.)
 void add(const Engine& eng, int grid, int actions, const char* series) {
   const std::string name = std::string("BM_Scaling/") + series + "/" + eng.name + "/N:" + std::to_string(grid * grid) +
                            "/A:" + std::to_string(actions);
   auto* b = benchmark::RegisterBenchmark(name.c_str(), [&eng, grid, actions](benchmark::State& s) { run(s, eng, grid, actions); });
   b->Unit(benchmark::kMillisecond);
-  if (grid * grid * actions >= 1600 * 72) b->Iterations(1);
-  else b->MinTime(0.3);
+  if (grid * grid * actions >= 1600 * 72) b->Iterations(2);
+  else b->MinTime(0.5);
 }
 
 const int kRegistered = [] {
