@@ -46,7 +46,8 @@ class CsvWriter {
   std::string buf_;
 };
 
-// Write a 72 x 100 matrix (column-major in memory) as 72 rows of 100 values, no header.
+// Write an n_action x n_place matrix (column-major in memory) as n_action rows of n_place values,
+// no header (72 x 100 for the default network).
 void write_matrix(const std::string& path, const double* W_colmajor, int n_action, int n_place);
 
 // Header `t,<name>_0,...,<name>_{n-1}`.

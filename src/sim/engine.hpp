@@ -33,14 +33,14 @@ namespace revreplay::sim {
 // The network's observables at one time (a trace's sample).
 struct Observation {
   double t = 0;
-  const double* I = nullptr;            // (100) A
-  const double* x = nullptr;            // (100) Hz
-  const double* psi = nullptr;          // (100)
-  const double* D = nullptr;            // (100)
-  const double* F = nullptr;            // (100)
-  const double* place_input = nullptr;  // (100) A, last exploration value during the reward
-  const double* ytilde = nullptr;       // (72)
-  const double* y = nullptr;            // (72) the y of the eligibility (y - y~ = target at the goal)
+  const double* I = nullptr;            // (N) A
+  const double* x = nullptr;            // (N) Hz
+  const double* psi = nullptr;          // (N)
+  const double* D = nullptr;            // (N)
+  const double* F = nullptr;            // (N)
+  const double* place_input = nullptr;  // (N) A, last exploration value during the reward
+  const double* ytilde = nullptr;       // (A)
+  const double* y = nullptr;            // (A) the y of the eligibility (y - y~ = target at the goal)
 };
 
 class Engine {
@@ -78,11 +78,11 @@ class Engine {
   }
 
   // ---- the decision inputs and the observables, now
-  virtual const double* ytilde() = 0;  // noise-free action means y~ (72)
-  virtual const double* rates() = 0;   // place-cell rates x (100)
+  virtual const double* ytilde() = 0;  // noise-free action means y~ (A)
+  virtual const double* rates() = 0;   // place-cell rates x (N)
   virtual const Observation& observe() = 0;
-  virtual const double* weights() = 0;      // column-major 72 x 100
-  virtual const double* eligibility() = 0;  // column-major 72 x 100
+  virtual const double* weights() = 0;      // column-major A x N
+  virtual const double* eligibility() = 0;  // column-major A x N
   virtual integrate::Stats stats() const = 0;
   virtual std::string integrator_name() const = 0;
 

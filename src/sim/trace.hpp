@@ -41,7 +41,7 @@ class TraceSink {
   virtual ~TraceSink() = default;
   virtual void sample(const TraceSample& s) = 0;
   virtual void event(double t, const std::string& name) = 0;
-  // Weights and eligibility (column-major 72 x 100) at the last sample <= snapshot time k.
+  // Weights and eligibility (column-major A x N) at the last sample <= snapshot time k.
   virtual void snapshot(std::size_t k, double t, const double* W, const double* e) = 0;
 };
 
@@ -53,7 +53,7 @@ struct TraceSpec {
 };
 
 struct TraceResult {
-  std::vector<double> W_final, e_final;  // column-major 72 x 100
+  std::vector<double> W_final, e_final;  // column-major A x N
   integrate::Stats stats;
   std::string integrator;
   long samples = 0;
