@@ -67,7 +67,7 @@ struct ExperimentSpec {
   std::uint64_t condition = 0;   // sweep condition id (0 for `run`): decision noise
   std::uint64_t shared_condition = 0;  // initial weights and start poses (paired sweeps: one for all)
   int trials = 20;
-  const std::vector<double>* initial_weights = nullptr;  // column-major 72 x 100; null: from the seed
+  const std::vector<double>* initial_weights = nullptr;  // column-major A x N (checked against the network); null: from the seed
   RobotLink* robot = nullptr;    // not owned; null: the registered body of body.model
 };
 
@@ -76,7 +76,7 @@ struct ActivitySample {
   double t = 0;                 // experiment clock (robot seconds, continuing across trials)
   body::Pose pose;
   int reward = 0;               // 0 exploring, +1 reward period at the goal, -1 wall manoeuvre
-  const double* rates = nullptr;  // (100) place-cell rates x, Hz
+  const double* rates = nullptr;  // (N) place-cell rates x, Hz
   double action_angle = 0;      // population vector of the noise-free action means y~ (rad, [0, 2pi))
   double action_magnitude = 0;
 };
@@ -86,7 +86,7 @@ struct DecisionPoint {
   double t = 0;              // experiment clock
   double explore_time = 0;   // the trial's clock (exploration time so far)
   body::Pose pose;
-  const double* rates = nullptr;  // (100) place-cell rates, Hz
+  const double* rates = nullptr;  // (N) place-cell rates, Hz
   double network_target = 0;      // the target heading the network (or its random walk) chose, rad
   double network_magnitude = 0;   // |population vector of y~|
   bool random_walk = false;       // the semi-random walk chose it
