@@ -93,7 +93,8 @@ def param_table(preset: str = "reference", overrides: dict | None = None, **shor
     """Every parameter as a pandas.DataFrame, one row each in the parameter table's order: key,
     value (as params() resolves it for these arguments), unit ("" for none), range (the allowed
     range or choices, as the command line's messages give it), default (the table's, as text),
-    kind (real, integer, boolean, choice) and doc (its meaning). Arguments as params()."""
+    kind (real, integer, boolean, choice, trials: a range of trials such as "5-10") and doc (its
+    meaning). Arguments as params()."""
     import pandas as pd
 
     values = params(preset, overrides, **shortcuts)

@@ -91,6 +91,9 @@ def value_text(func, where, key, value):
         if not isinstance(value, (bool, np.bool_)):
             raise TypeError("%s(): %s (%s, a bool) must be True or False, not %s" % (func, where, key, what(value)))
         return "true" if value else "false"
+    if kind == "trials" and not (isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_))):
+        raise TypeError("%s(): %s (%s, a range of trials) must be a str ('all', '5-10', '5-', '-10') or an int, not %s" % (
+            func, where, key, what(value)))
     if kind == "choice":
         raise TypeError("%s(): %s (%s, a choice) must be a str, not %s" % (func, where, key, what(value)))
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):

@@ -69,7 +69,8 @@ py::dict trial_dict(const sim::TrialRecord& r) {
 namespace {
 
 const char* kind_name(model::Kind k) {
-  return k == model::Kind::real ? "real" : k == model::Kind::integer ? "integer" : k == model::Kind::boolean ? "boolean" : "choice";
+  return k == model::Kind::real ? "real" : k == model::Kind::integer ? "integer" : k == model::Kind::boolean ? "boolean"
+                                    : k == model::Kind::trials ? "trials" : "choice";
 }
 
 void bind_tables(py::module_& m) {

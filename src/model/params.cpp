@@ -52,6 +52,16 @@ ParamSpec choice(E Params::*m, std::string key, E def, std::vector<std::string> 
           [m](const Params& p) { return double(int(p.*m)); }};
 }
 
+// A range of trials behind one key (Kind::trials): the two ends of Params, coded in one number.
+ParamSpec trials(int Params::*first, int Params::*last, std::string key, std::string doc) {
+  return {std::move(key), Kind::trials, "", kTrialCode, 0, 0, false, {}, std::move(doc),
+          [first, last](Params& p, double v) {
+            p.*first = int(std::floor(v / kTrialCode));
+            p.*last = int(v - double(p.*first) * kTrialCode);
+          },
+          [first, last](const Params& p) { return double(p.*first) * kTrialCode + double(p.*last); }};
+}
+
 std::vector<ParamSpec> build_table() {
   using P = Params;
   const double two_pi = 2.0 * std::numbers::pi;
@@ -113,6 +123,10 @@ std::vector<ParamSpec> build_table() {
            "forward, shuffled: injection time per replayed cell (one published iteration; emergent reverse replay: 6-7 ms per cell, docs/model.md)"),
       boolean(&P::recurrent_without_replay, "replay.recurrent_without_replay", true,
               "recurrent input (lambda = 1) during the reward period also when replay is off (published)"),
+      real(&P::replay_disruption, "replay.disruption", 0.0, "", 0, 1, false,
+           "probability that a goal visit's replay is disrupted: the injection does not happen, the reward period is otherwise unchanged (one uniform per visit from its own stream; docs/model.md, replay disruption)"),
+      trials(&P::disruption_first, &P::disruption_last, "replay.disruption_trials",
+             "the trials replay.disruption applies to: all, N, N-M, N- or -M (1-based, inclusive)"),
       real(&P::reward_duration, "reward.goal_duration", 2.0, "s", 0, 1e3, true, "R = +1 period at the goal; psi and eligibility reset at its end"),
       real(&P::wall_reward_duration, "reward.wall_duration", 0.5, "s", 0, 1e3, false, "R = -1 period at a wall"),
       choice(&P::trial_reset, "trial.reset", TrialReset::psi_elig, {"psi_elig", "all"},
@@ -186,6 +200,39 @@ std::string num(double v) {
   return std::string(buf, r.ptr);
 }
 
+// Kind::trials' text: "all", "N", "N-M", "N-", "-M" (white space around the dash allowed).
+double parse_trials(const std::string& text, const std::string& prefix) {
+  const std::string allowed = "; write all, N, N-M, N- or -M (trials 1.." + std::to_string(kMaxTrial) + ", inclusive)";
+  if (text == "all") return 1.0 * kTrialCode;
+  auto number = [&](std::string t, long& out) {  // empty: false; else a whole number or throw
+    while (!t.empty() && (t.back() == ' ' || t.back() == '\t')) t.pop_back();
+    std::size_t b = 0;
+    while (b < t.size() && (t[b] == ' ' || t[b] == '\t')) ++b;
+    t = t.substr(b);
+    if (t.empty()) return false;
+    const auto r = std::from_chars(t.data(), t.data() + t.size(), out);
+    if (r.ec != std::errc() || r.ptr != t.data() + t.size()) throw InputError(prefix + allowed);
+    if (out < 1) throw InputError(prefix + " (trials are numbered from 1)" + allowed);
+    if (out > kMaxTrial) throw InputError(prefix + " (at most trial " + std::to_string(kMaxTrial) + ")" + allowed);
+    return true;
+  };
+  long first = 1, last = 0;
+  const auto dash = text.find('-');
+  if (dash == std::string::npos) {
+    if (!number(text, first)) throw InputError(prefix + " (empty)" + allowed);
+    last = first;
+  } else {
+    const bool has_first = number(text.substr(0, dash), first);
+    const bool has_last = number(text.substr(dash + 1), last);
+    if (!has_first && !has_last) throw InputError(prefix + allowed);
+    if (!has_first) first = 1;
+    if (!has_last) last = 0;
+    if (has_last && last < first)
+      throw InputError(prefix + " (its last trial is before its first)" + allowed);
+  }
+  return double(first) * kTrialCode + double(last);
+}
+
 }  // namespace
 
 const std::vector<ParamSpec>& param_table() {
@@ -213,6 +260,12 @@ std::string format_value(const ParamSpec& spec, const Params& p) {
       return spec.choices[std::size_t(v)];
     case Kind::integer:
       return std::to_string(int(v));
+    case Kind::trials: {
+      const long first = long(std::floor(v / kTrialCode)), last = long(v - double(first) * kTrialCode);
+      if (first == 1 && last == 0) return "all";
+      if (first == last) return std::to_string(first);
+      return std::to_string(first) + "-" + (last == 0 ? "" : std::to_string(last));
+    }
     case Kind::real:
       break;
   }
@@ -220,6 +273,7 @@ std::string format_value(const ParamSpec& spec, const Params& p) {
 }
 
 std::string allowed_text(const ParamSpec& spec) {
+  if (spec.kind == Kind::trials) return "all, N, N-M, N- or -M (trials 1.." + std::to_string(kMaxTrial) + ", inclusive)";
   if (spec.kind == Kind::boolean || spec.kind == Kind::choice) {
     std::string out;
     for (const auto& c : spec.choices) out += (out.empty() ? "" : "|") + c;
@@ -252,6 +306,7 @@ double parse_value(const ParamSpec& spec, const std::string& raw, const std::str
     }
     throw InputError(prefix + " is not one of " + allowed_text(spec));
   }
+  if (spec.kind == Kind::trials) return parse_trials(text, prefix + " is not a range of trials");
   if (text.empty()) throw InputError(prefix + " is empty; allowed range " + allowed_text(spec));
   double v = 0;  // strtod's syntax without its locale (a decimal comma would misread every preset)
   if (!parse_real(text, v) || !std::isfinite(v))

@@ -78,6 +78,10 @@ struct Params {
   int replay_cells;
   double replay_delay, replay_duration, replay_cell_duration, reward_duration, wall_reward_duration;
   bool recurrent_without_replay;
+  // replay.disruption: probability that a goal visit's replay is blocked; replay.disruption_trials:
+  // the trials it applies to, first..last (1-based, inclusive; last = 0: no upper end).
+  double replay_disruption;
+  int disruption_first, disruption_last;
   TrialReset trial_reset;
   WallNetwork wall_network;
   // --- task (docs/model.md §N1) ---
@@ -106,7 +110,11 @@ struct Params {
   int max_steps, max_order;
 };
 
-enum class Kind { real, integer, boolean, choice };
+// trials: a range of trials (1-based, inclusive), written "all", "N", "N-M", "N-" or "-M"; its
+// numeric value (set/get, parse_value) is first * kTrialCode + last (last = 0: no upper end).
+enum class Kind { real, integer, boolean, choice, trials };
+inline constexpr int kMaxTrial = 1000000;
+inline constexpr double kTrialCode = 1048576.0;  // > kMaxTrial: both ends exact in one double
 
 struct ParamSpec {
   std::string key;    // "section.name", as in the .ini files and --set

@@ -176,7 +176,7 @@ class WrongTypeForAParameterIsTypeError(unittest.TestCase):
         kinds = dict(_core.param_kinds())
         resolved = revreplay.params()
         wrong = {"real": (True, [1.0], {}), "integer": (1.5, 2.0, True, [1]), "boolean": (1, 0, 1.0, [True]),
-                 "choice": (1, 1.0, True)}
+                 "choice": (1, 1.0, True), "trials": (1.5, 2.0, True, [1])}
         for key, kind in kinds.items():
             for bad in wrong[kind]:
                 with self.subTest(key=key, value=bad):
