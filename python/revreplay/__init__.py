@@ -249,8 +249,8 @@ def run(preset: str = "reference", replay: bool | None = None, tau_e: float | No
                    and last with done == total; None or False: nothing.
     Returns a pandas.DataFrame with the columns of trials.csv (experiment, trial, time_to_goal_s,
     timed_out, wall_hits, random_walk_fraction, mean_action_magnitude, replays, robot_time_s,
-    pinned_s, goal_x, goal_y), equal bit for bit to ``revreplay run``'s trials.csv for the same
-    arguments; revreplay.results reads and summarises it (last-10 mean, stuck, comparisons).
+    pinned_s, goal_x, goal_y, replays_disrupted), equal bit for bit to ``revreplay run``'s
+    trials.csv for the same arguments; revreplay.results reads and summarises it (last-10 mean, stuck, comparisons).
     time_to_goal_s and robot_time_s count exploration only; the time simulated in every phase
     (reward periods, wall manoeuvres) is df.attrs["run"]["simulated_seconds"].
     df.attrs holds what `revreplay run`'s manifest.json records: build (version, git_revision),

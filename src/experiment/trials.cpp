@@ -32,6 +32,9 @@ const std::vector<TrialColumn> kColumns = {
     {"pinned_s", ColumnKind::real, [](const R& r) { return r.pinned_s; }, [](R& r, double v) { r.pinned_s = v; }},
     {"goal_x", ColumnKind::real, [](const R& r) { return r.goal_x; }, [](R& r, double v) { r.goal_x = v; }},
     {"goal_y", ColumnKind::real, [](const R& r) { return r.goal_y; }, [](R& r, double v) { r.goal_y = v; }},
+    // (appended: readers of the leading columns, e.g. scripts/compare_outputs.sh, are unchanged)
+    {"replays_disrupted", ColumnKind::integer, [](const R& r) { return double(r.replays_disrupted); },
+     [](R& r, double v) { r.replays_disrupted = int(v); }},
 };
 
 // Field k of a part's row, as a number or an integer; InputError naming file, line, column.
@@ -100,6 +103,7 @@ void check_ranges(const RowReader& r, const sim::TrialRecord& t, double timeout)
   range("random_walk_fraction", t.random_walk_fraction >= 0 && t.random_walk_fraction <= 1, "is not a fraction in [0, 1]");
   range("mean_action_magnitude", t.mean_action_magnitude >= 0, "is not a magnitude (>= 0)");
   range("replays", t.replays >= 0, "is not a count (>= 0)");
+  range("replays_disrupted", t.replays_disrupted >= 0, "is not a count (>= 0)");
   range("robot_time_s", t.robot_time >= 0, "is not a time (>= 0)");
   range("pinned_s", t.pinned_s >= 0, "is not a time (>= 0)");
 }

@@ -46,12 +46,18 @@ std::vector<double> initial_weights(const model::Network& net, const ExperimentS
 
 // The shuffled replay's stream: per condition, like the decisions' noise.
 Rng replay_stream(const ExperimentSpec& spec) { return Rng(spec.seed, {spec.condition, std::uint64_t(spec.index), streams::kReplay}); }
+// The disruption's stream: shared by paired conditions, like the weights and the starts, so the
+// visits disrupted at p1 < p2 are a subset of those at p2 (common random numbers).
+Rng disruption_stream(const ExperimentSpec& spec) {
+  return Rng(spec.seed, {spec.shared_condition, std::uint64_t(spec.index), streams::kDisruption});
+}
 
 // ------------------------------------------------------------------------------------------
 // What both clocks share: the experiment's network, streams, body, task and trial rules.
 struct Context {
   Context(const model::Params& p_, const ExperimentSpec& spec_, ExperimentObserver* obs_, const std::atomic<bool>* stop_)
       : p(p_), spec(spec_), obs(obs_), stop(stop_), net(p_), W0(initial_weights(net, spec_)), replay_draws(replay_stream(spec_)),
+        disruption_draws(disruption_stream(spec_)),
         starts(spec_.seed, {spec_.shared_condition, std::uint64_t(spec_.index), streams::kStarts}),
         drng(spec_.seed, {spec_.condition, std::uint64_t(spec_.index), streams::kDecisions}), dm(net, drng),
         body(make_body(p_, spec_, stop_)), task(p_), man(p_), ep(p_, spec_, obs_, task) {}
@@ -64,6 +70,7 @@ struct Context {
   const model::Network net;
   const std::vector<double> W0;
   ReplayDraws replay_draws;
+  ReplayDraws disruption_draws;
   Rng starts, drng;
   DecisionMaker dm;
   std::unique_ptr<body::Body> body;
@@ -108,6 +115,7 @@ class CountedClock final : public Clock {
         sample_mode_(p_.exploration_y == model::ExplorationY::sample), poses_(obs_ && obs_->wants_poses()),
         act_dt_(obs_ ? obs_->activity_interval() : 0.0) {
     eng_.set_replay_draws(&c.replay_draws);
+    eng_.set_disruption_draws(&c.disruption_draws);
   }
 
   Engine& engine() override { return eng_; }
@@ -267,6 +275,7 @@ class ExactClock final : public Clock {
         task_(c.task), finder_(p_, task_, path_, body::registry().at(p_.body_model).bounds(body_config(p_))), man_(c.man),
         ep_(c.ep), act_dt_(obs_ ? obs_->activity_interval() : 0.0) {
     eng_.set_replay_draws(&c.replay_draws);
+    eng_.set_disruption_draws(&c.disruption_draws);
     eng_.set_stop(stop_);
   }
 
@@ -508,6 +517,7 @@ bool run_trial(Context& c, Clock& clock, int trial) {
   c.body->reset(s0);
   c.ep.begin(trial, clock.now(), s0);
   clock.begin_trial(trial);
+  clock.engine().set_trial(trial);
   c.ep.start(c.dm, clock.engine().weights());
   while (true) {
     if (c.stopped()) return false;

@@ -47,6 +47,7 @@ struct TrialRecord {
   // 10 % of the distance its commands asked for (pinned against the wall); 0 in a healthy trial.
   double pinned_s = 0;
   double goal_x = 0, goal_y = 0;        // m: the centre of the trial's goal square (the task's, Task::goal)
+  int replays_disrupted = 0;            // goal visits whose replay was disrupted (replay.disruption)
 };
 
 // An outside robot (src/ros/: a robot over ROS) in place of body.model's body: the closed loop

@@ -56,6 +56,9 @@ class Engine {
   std::vector<EngineEvent>& events() { return proto_.events(); }
   // The replay mechanism's random stream (replay.mechanism = shuffled); not owned.
   void set_replay_draws(model::replay::Draws* draws) { proto_.set_replay_draws(draws); }
+  // The disruption's stream (replay.disruption) and the trial it applies to (Protocol).
+  void set_disruption_draws(model::replay::Draws* draws) { proto_.set_disruption_draws(draws); }
+  void set_trial(int trial) { proto_.set_trial(trial); }
   // The cells visited since the last psi/eligibility reset, and the plan of the last reward onset.
   const model::replay::Path& replay_path() const { return proto_.path(); }
   const model::replay::Plan& replay_plan() const { return proto_.plan(); }

@@ -124,6 +124,7 @@ void Episode::abandon(Engine& eng) {
 void Episode::goal(double t, const Engine& eng) {
   if (obs_) obs_->event(spec_, rec_.trial, t, "goal");
   injections_ = eng.protocol().injections();
+  disruptions_ = eng.protocol().disruptions();
 }
 
 void Episode::decide(const Decision& d) {

@@ -97,7 +97,10 @@ class Episode {
   void abandon(Engine& eng);
   // The goal at time t: the event; then the reward period, whose injections reward_done counts.
   void goal(double t, const Engine& eng);
-  void reward_done(const Engine& eng) { rec_.replays += int(eng.protocol().injections() - injections_); }
+  void reward_done(const Engine& eng) {
+    rec_.replays += int(eng.protocol().injections() - injections_);
+    rec_.replays_disrupted += int(eng.protocol().disruptions() - disruptions_);
+  }
 
   // A decision: its statistics and the target. When an outside agent steers (steered()), steer()
   // shows it the decision point and takes its target heading (NaN: the network's).
@@ -128,7 +131,7 @@ class Episode {
   PinDetector pins_;
   double target_ = 0;
   int streak_ = 0;
-  long injections_ = 0;
+  long injections_ = 0, disruptions_ = 0;
   bool abandoned_ = false;
 };
 

@@ -43,6 +43,7 @@ void Protocol::begin_reward(double t) {
   injecting_ = false;
   plan_.clear();
   if (replay_on_) mech_.plan(p_, path_, draws_, plan_);
+  decide_disruption();
   seg_ = 0;
   schedule_segment();
   t_end_ = t + p_.reward_duration;
@@ -52,6 +53,20 @@ void Protocol::begin_reward(double t) {
   drive_.input = Input::none;
   drive_.rule = goal_rule(false);
   log(t, "reward_on");
+  if (disrupted_) log(t, "replay_disrupted");
+}
+
+// One uniform per reward onset, drawn whatever p, the trial and the mechanism (so a seed gives
+// the same uniforms at every p: the visits disrupted at p1 < p2 are a subset of those at p2).
+void Protocol::decide_disruption() {
+  ++onsets_;
+  disrupted_ = false;
+  if (!disruption_draws_) return;
+  const double u = disruption_draws_->uniform();
+  const long trial = trial_ > 0 ? trial_ : onsets_;
+  const bool in_range = trial >= p_.disruption_first && (p_.disruption_last == 0 || trial <= p_.disruption_last);
+  disrupted_ = replay_on_ && in_range && u < p_.replay_disruption;
+  if (disrupted_) ++disruptions_;
 }
 
 void Protocol::begin_wall(double t) {
@@ -118,6 +133,14 @@ void Protocol::schedule_segment() {
     t_inj_on_ = t_inj_off_ = kInf;
     return;
   }
+  if (disrupted_) {
+    // No input: the only switch left is the rule's at the first segment's start (the paper's
+    // rl_then_supervised); without it the period runs to its end in one piece, as without replay.
+    const bool rule_switch = seg_ == 0 && goal_rule(false) != goal_rule(true);
+    t_inj_on_ = rule_switch ? t_on_ + plan_[0].start : kInf;
+    t_inj_off_ = kInf;
+    return;
+  }
   const model::replay::Segment& s = plan_[seg_];
   t_inj_on_ = t_on_ + s.start;
   t_inj_off_ = t_inj_on_ + s.length;
@@ -140,12 +163,13 @@ double Protocol::next_switch(double now) const {
 
 // Segment seg_ begins; the first one logs the injection start and, with rl_then_supervised,
 // switches to the supervised rule.
+// A disrupted visit keeps the segment's times and the rule switch, without the input.
 void Protocol::begin_segment(double t) {
   injecting_ = true;
-  drive_.input = Input::segment;
+  drive_.input = disrupted_ ? Input::none : Input::segment;
   if (seg_ > 0) return;
   drive_.rule = goal_rule(true);
-  injection_started(t);
+  if (!disrupted_) injection_started(t);
 }
 
 // At the end of segment seg_: the next one at once if it starts here (back to back, to
@@ -156,7 +180,7 @@ void Protocol::end_segment(double t) {
   if (reached(t, t_inj_on_) && t < t_end_ - 1e-12) return;  // (input stays Input::segment)
   injecting_ = false;
   drive_.input = Input::none;
-  if (seg_ == plan_.size()) injection_ended(t);
+  if (seg_ == plan_.size() && !disrupted_) injection_ended(t);
 }
 
 Protocol::Switch Protocol::switch_at(double t) {
@@ -186,11 +210,11 @@ Protocol::Count Protocol::count(double t) {
   t_r_ += p_.dt;
   const int n = plan_.size();
   const bool window = n > 0 && t_r_ > plan_[0].start && t_r_ < plan_[n - 1].start + plan_[n - 1].length;
-  if (window && !injecting_) injection_started(t);
-  if (!window && injecting_) injection_ended(t);
+  if (window && !injecting_ && !disrupted_) injection_started(t);
+  if (!window && injecting_ && !disrupted_) injection_ended(t);
   injecting_ = window;
   c.window = window;
-  if (window) {
+  if (window && !disrupted_) {
     const double mid = plan_[0].start + (double(window_k_++) + 0.5) * p_.dt;
     while (seg_ + 1 < n && mid >= plan_[seg_ + 1].start) ++seg_;
     const model::replay::Segment& s = plan_[seg_];

@@ -42,9 +42,20 @@
 // start_0 + (k + 1/2) dt; supervised once t_r > start_0; the period ends on the iteration with
 // t_r > reward.goal_duration.
 //
-// Events (logged with the engine's clock): reward_on, replay_injection_start (the first
-// segment), replay_injection_end (the last), reset, wall, wall_reset, wall_end, timeout,
-// stuck_at_wall.
+// Disruption (replay.disruption = p, replay.disruption_trials; docs/model.md, replay disruption):
+// at every reward onset one uniform u is drawn from the disruption stream (set_disruption_draws),
+// whatever p, the trial or the mechanism; the visit is disrupted when replay is on, its trial is
+// in the range and u < p. A disrupted visit keeps its plan and the rule switch at the first
+// segment's start (rl_then_supervised); only the injection does not happen (drive().input stays
+// Input::none, segment() is -1, no replay_injection_* events, not counted in injections()). The
+// exact clock then has no segment edges (nothing changes there), so with the rule applied
+// throughout and replay.recurrent_without_replay a disrupted period is the non-replay model's to
+// the bit. The trial is
+// set_trial()'s (the closed loop's trial); without it (a trace) the k-th reward onset is trial k.
+//
+// Events (logged with the engine's clock): reward_on, replay_disrupted (at the onset of a
+// disrupted visit), replay_injection_start (the first segment), replay_injection_end (the last),
+// reset, wall, wall_reset, wall_end, timeout, stuck_at_wall.
 #pragma once
 
 #include <algorithm>
@@ -98,6 +109,12 @@ class Protocol {
   const PhaseDrive& drive() const { return drive_; }
   // The replay mechanism's random stream (replay.mechanism = shuffled); not owned.
   void set_replay_draws(model::replay::Draws* draws) { draws_ = draws; }
+  // The disruption's random stream (one uniform per reward onset); not owned. Without one no
+  // visit is disrupted.
+  void set_disruption_draws(model::replay::Draws* draws) { disruption_draws_ = draws; }
+  // The trial of the next reward onsets (1-based; 0: number them by the onsets).
+  void set_trial(int trial) { trial_ = trial; }
+  bool disrupted() const { return disrupted_; }  // the last reward onset's visit
 
   // ---- the replay path and plan
   void visit(int cell) { path_.visit(cell); }
@@ -139,6 +156,7 @@ class Protocol {
   // ---- the log and its tallies
   std::vector<EngineEvent>& events() { return events_; }
   long injections() const { return injections_; }  // replays begun (first segments)
+  long disruptions() const { return disruptions_; }  // visits whose replay was disrupted
   long periods() const { return periods_; }        // reward periods ended
 
  private:
@@ -155,12 +173,17 @@ class Protocol {
   void injection_started(double t);
   void injection_ended(double t) { log(t, "replay_injection_end"); }
   void period_ended();
+  void decide_disruption();  // at begin_reward, after the plan
 
   const model::Params& p_;
   const model::replay::Mechanism& mech_;
   const bool replay_on_;
   const double lambda_goal_;
   model::replay::Draws* draws_ = nullptr;
+  model::replay::Draws* disruption_draws_ = nullptr;
+  int trial_ = 0;
+  long onsets_ = 0;
+  bool disrupted_ = false;
   Phase phase_ = Phase::explore;
   PhaseDrive drive_;
   model::replay::Path path_;
@@ -174,7 +197,7 @@ class Protocol {
   double t_r_ = 0;
   long window_k_ = 0;
   std::vector<EngineEvent> events_;
-  long injections_ = 0, periods_ = 0;
+  long injections_ = 0, periods_ = 0, disruptions_ = 0;
 };
 
 }  // namespace revreplay::sim

@@ -77,11 +77,13 @@ class Rng {
 //     kStarts     21  shared condition  start poses (sim::Task::start_pose)
 //     kDecisions  22  condition         decision noise and the semi-random walk
 //     kReplay     23  condition         the shuffled replay's order (ReplayDraws)
+//     kDisruption 24  shared condition  replay.disruption: one uniform per goal visit (so paired
+//                                       conditions at different p share them)
 //   traces (run_trace, random_weights(net, seed)): Rng(seed, {purpose})
-//     kTraceWeights 1, kTraceDecisions 2, kTraceReplay 3
+//     kTraceWeights 1, kTraceDecisions 2, kTraceReplay 3, kTraceDisruption 4
 namespace streams {
-inline constexpr std::uint64_t kWeights = 20, kStarts = 21, kDecisions = 22, kReplay = 23;
-inline constexpr std::uint64_t kTraceWeights = 1, kTraceDecisions = 2, kTraceReplay = 3;
+inline constexpr std::uint64_t kWeights = 20, kStarts = 21, kDecisions = 22, kReplay = 23, kDisruption = 24;
+inline constexpr std::uint64_t kTraceWeights = 1, kTraceDecisions = 2, kTraceReplay = 3, kTraceDisruption = 4;
 }  // namespace streams
 
 // A stream of its own for the replay mechanisms (replay.mechanism = shuffled), so that their

@@ -66,8 +66,10 @@ class TraceDriver {
  public:
   TraceDriver(const model::Network& net, const TraceSpec& spec, TraceSink& sink, Engine& eng)
       : sink_(sink), eng_(eng), snaps_(spec.snapshot_times), replay_draws_(Rng(spec.seed, {streams::kTraceReplay})),
+        disruption_draws_(Rng(spec.seed, {streams::kTraceDisruption})),
         rng_(spec.seed, {streams::kTraceDecisions}), dm_(net, rng_) {
     eng_.set_replay_draws(&replay_draws_);
+    eng_.set_disruption_draws(&disruption_draws_);
   }
 
   // The engine's events (its protocol's log) to the sink, then cleared.
@@ -105,6 +107,7 @@ class TraceDriver {
   Engine& eng_;
   Snapshots snaps_;
   ReplayDraws replay_draws_;
+  ReplayDraws disruption_draws_;
   Rng rng_;
   DecisionMaker dm_;
 };

@@ -390,7 +390,7 @@ TEST(Readable, ACorruptPartNamesFileLineAndColumn) {
     const std::size_t p5 = line_start(good, 5);
     dup = good.substr(0, p5) + good.substr(line_start(good, 4), p5 - line_start(good, 4)) + good.substr(p5);
     trunc = good.substr(0, p5);
-    extra.insert(line_start(good, 3), "1,1,2,0,0,0,0,0,0,0,0,0,7\n");  // one field more than the 12 columns
+    extra.insert(line_start(good, 3), "1,1,2,0,0,0,0,0,0,0,0,0,0,7\n");  // one field more than the 13 columns
     header.replace(line_start(good, 2), 1, "E");
   }
   const std::vector<Case> cases = {
@@ -398,7 +398,7 @@ TEST(Readable, ACorruptPartNamesFileLineAndColumn) {
       {"NaN field", nan_field, "exp_00001.csv:4:3 (time_to_goal_s): value 'nan' is not a finite number"},
       {"duplicated row", dup, "exp_00001.csv:5:2 (trial): trial 2 where trial 3 was expected"},
       {"truncated", trunc, "exp_00001.csv: 2 trials, expected 3"},
-      {"extra field", extra, "exp_00001.csv:3: 13 fields, expected 12"},
+      {"extra field", extra, "exp_00001.csv:3: 14 fields, expected 13"},
       {"header", header, "exp_00001.csv:2: header"},
   };
   for (const Case& c : cases) {

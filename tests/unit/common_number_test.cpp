@@ -173,7 +173,7 @@ TEST(LocaleIndependence, ACommaLocaleChangesNoNumber) {
   std::setlocale(LC_ALL, "C");
   ASSERT_EQ(l.size(), c.size());
   for (const auto& [what, text] : c) EXPECT_EQ(l.at(what), text) << what;
-  EXPECT_EQ(c.at("part_row"), "1,1,33.21,0,0,0.9242424242424242,0.4222985446292349,0,33.21000000000196,0,-0.6,0.3");
+  EXPECT_EQ(c.at("part_row"), "1,1,33.21,0,0,0.9242424242424242,0.4222985446292349,0,33.21000000000196,0,-0.6,0.3,0");
   EXPECT_EQ(c.at("range_message"), "trials 0 must be in [1, 100000]");
   EXPECT_EQ(c.at("real_range_message"), "activity_dt 0.000010 must be in [0.0001, 60] s");
 }

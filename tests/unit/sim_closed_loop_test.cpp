@@ -133,7 +133,7 @@ TEST(ClosedLoop, TrialsCsvHasTheDocumentedColumns) {
   const std::string t = slurp(tmp.str("o/trials.csv"));
   // The columns docs/cli.md documents, written out here (not the writer's own header).
   EXPECT_EQ(t.substr(0, t.find('\n')), "experiment,trial,time_to_goal_s,timed_out,wall_hits,random_walk_fraction,"
-                                        "mean_action_magnitude,replays,robot_time_s,pinned_s,goal_x,goal_y");
+                                        "mean_action_magnitude,replays,robot_time_s,pinned_s,goal_x,goal_y,replays_disrupted");
   const std::string m = slurp(tmp.str("o/manifest.json"));
   for (const char* k : {"\"git_revision\"", "\"seed\"", "\"config\"", "\"wall_seconds\""}) EXPECT_NE(m.find(k), std::string::npos) << k;
 }
