@@ -16,6 +16,7 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "python"))
+import disruption  # noqa: E402
 import science  # noqa: E402
 from revreplay import results  # noqa: E402  (pure Python: the reports' one definition of each number)
 
@@ -328,6 +329,13 @@ def main(sweeps, validation):
     out.extend(sci)
     for name in ("best_1000", "tau1_1000", "ablation_from_paper", "ablation_from_reference", "sensitivity", "sensitivity_box", "fig5_grid_default",
                  "best_1000_default"):
+        mp = os.path.join(sweeps, name, "manifest.json")
+        if os.path.exists(mp):
+            walls.append((name, wall(json.load(open(mp)))))
+
+    # ---- replay disruption (new; experiments/disruption.py), between its marker comments
+    out.append(disruption.section(sweeps))
+    for name, _ in disruption.SWEEPS:
         mp = os.path.join(sweeps, name, "manifest.json")
         if os.path.exists(mp):
             walls.append((name, wall(json.load(open(mp)))))

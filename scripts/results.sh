@@ -18,11 +18,11 @@ for s in fig5_grid fig2_nonreplay fig3_tau004 fig3_tau02 fig6_best reported_tau1
   /usr/bin/python3 experiments/figures.py $S/$s > /dev/null
 done
 # The science of docs/results.md's later sections (experiments/science.py reads them).
-for s in best_1000 tau1_1000 ablation_from_paper ablation_from_reference sensitivity sensitivity_box; do
+for s in best_1000 tau1_1000 ablation_from_paper ablation_from_reference sensitivity sensitivity_box disruption_best disruption_tau02; do
   $B sweep --config experiments/$s.ini --out $S/$s $M --quiet
 done
 if [ "${FAST_ONLY:-0}" != 1 ]; then
-  for s in fig5_grid_default best_1000_default; do
+  for s in fig5_grid_default best_1000_default disruption_best_default; do
     $B sweep --config experiments/$s.ini --out $S/$s $M --quiet
   done
   experiments/fig4.sh $S/fig4_default default

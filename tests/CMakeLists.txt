@@ -29,6 +29,9 @@ add_test(NAME Configs.ParseWithPythonConfigparser COMMAND /usr/bin/python3 ${CMA
 add_test(NAME Configs.GeneratedStudiesAreCurrent COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/experiments/make_studies.py --check)
 add_test(NAME Python.ScienceStatistics COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/science_test.py
          $<TARGET_FILE:revreplay> ${PROJECT_SOURCE_DIR})
+# experiments/disruption.py (the replay-disruption section): its statistics and a tiny real sweep.
+add_test(NAME Python.DisruptionSection COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/disruption_test.py
+         $<TARGET_FILE:revreplay> ${PROJECT_SOURCE_DIR})
 
 # trace --format hdf5: trace.h5 holds the CSVs' numbers to the bit (h5py + numpy).
 add_test(NAME Python.TraceHdf5EqualsCsv COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/trace_hdf5_test.py
