@@ -119,8 +119,11 @@ TEST(Params, IniErrorsNameFileAndLine) {
 }
 
 TEST(Params, IniRoundTrip) {
-  const model::Params p = test::preset("paper", {"learn.eta=0.123456789012345"});
+  const model::Params p =
+      test::preset("paper", {"learn.eta=0.123456789012345", "replay.disruption=0.3", "replay.disruption_trials=5-10"});
   model::Params q = model::default_params();
   io::apply_ini(q, io::to_ini(p), "roundtrip");
+  EXPECT_EQ(q.disruption_first, 5);
+  EXPECT_EQ(q.disruption_last, 10);
   for (const auto& s : model::param_table()) EXPECT_EQ(s.get(p), s.get(q)) << s.key;
 }
