@@ -63,8 +63,10 @@ class TraceDriver {
  public:
   TraceDriver(const model::Network& net, const TraceSpec& spec, TraceSink& sink, Engine& eng)
       : sink_(sink), eng_(eng), nsyn_(net.n_syn()), snaps_(spec.snapshot_times), replay_draws_(Rng(spec.seed, {streams::kTraceReplay})),
+        disruption_draws_(Rng(spec.seed, {streams::kTraceDisruption})),
         rng_(spec.seed, {streams::kTraceDecisions}), dm_(net, rng_) {
     eng_.set_replay_draws(&replay_draws_);
+    eng_.set_disruption_draws(&disruption_draws_);
   }
 
   // The engine's events (its protocol's log) to the sink, then cleared.
@@ -103,6 +105,7 @@ class TraceDriver {
   int nsyn_;  // synapses (the weights' and the eligibility's length)
   Snapshots snaps_;
   ReplayDraws replay_draws_;
+  ReplayDraws disruption_draws_;
   Rng rng_;
   DecisionMaker dm_;
 };
