@@ -50,12 +50,17 @@ constexpr Series kActionSeries[] = {
     {"action", "y_", "", "the y of the eligibility (in a reward period y - y~ is the replay target)"},
 };
 
-const std::vector<std::string>& trace_event_codes() {
-  static const std::vector<std::string> c = {
+// The event names a file of configuration p can hold, each with its meaning. replay_disrupted is
+// listed only where replay.disruption > 0 (it cannot occur otherwise), so a file of the default
+// configuration describes itself exactly as v0.4.0's did.
+std::vector<std::string> trace_event_codes(const model::Params& p) {
+  std::vector<std::string> c = {
       "reward_on: a reward period begins (the first row of a run of +1 rows)",
       "replay_injection_start: the first injection of the replay mechanism", "replay_injection_end: the last one ends",
       "reset: psi and e reset (the reward period ends)", "wall: a wall hit (the first row of a run of -1 rows)",
       "wall_reset: psi and e reset after the wall's frozen updates", "wall_end: the wall procedure ends"};
+  if (p.replay_disruption > 0)
+    c.push_back("replay_disrupted: this goal visit's replay is blocked (replay.disruption; at the reward onset)");
   return c;
 }
 
@@ -94,7 +99,7 @@ void describe_trace_h5(H5File& f, const model::Params& p, const std::vector<std:
   }
   describe(f, "events/t", "event times", {}, "s");
   describe(f, "events/name", "event names", {}, "");
-  f.attr_strings("events/name", "codes", trace_event_codes());
+  f.attr_strings("events/name", "codes", trace_event_codes(p));
   f.attr_int("/", "n_place", kPlace);
   f.attr_int("/", "n_action", kAction);
 }
@@ -120,7 +125,7 @@ void describe_activity_h5(H5File& f, const model::Params& p) {
   std::vector<std::string> codes = {"goal: the robot enters the goal square", "timeout: the trial's time-out",
                                     "stuck_at_wall: the trial is given up at the wall", "pinned: a pinned episode begins",
                                     "goal_moved: the first trial whose goal differs from trial 1's"};
-  for (const std::string& c : trace_event_codes()) codes.push_back(c);
+  for (const std::string& c : trace_event_codes(p)) codes.push_back(c);
   f.attr_strings("events/name", "codes", codes);
   f.attr_int("/", "n_place", kPlace);
   f.attr_int("/", "n_action", kAction);

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """ctest Python.TraceHdf5EqualsCsv: `revreplay trace --format hdf5` writes, in trace.h5, the same
 numbers as the CSVs of `--format csv`, to the last bit (CVODE and --integrator euler, with
-snapshots); the manifest attribute is manifest.json's text; `--format xml` is refused (exit 2)
+snapshots, and with every replay disrupted); every event name is described by the codes
+attribute, which lists replay_disrupted only where it can occur; the manifest attribute is manifest.json's text; `--format xml` is refused (exit 2)
 before anything is written; the default format is csv, unchanged.
 
 usage: trace_hdf5_test.py REVREPLAY_BINARY SOURCE_DIR
@@ -105,6 +106,13 @@ def compare(binary, traj, work, label, extra):
         check(len(ev_name) >= 4, f"{label}: only {len(ev_name)} events")
         check(bit_equal(f["events/t"][...], ev_t), f"{label}: /events/t differs from events.csv")
         check(list(f["events/name"].asstr()[...]) == ev_name, f"{label}: /events/name differs from events.csv")
+        codes = {c.split(":")[0] for c in f["events/name"].attrs["codes"]}
+        check(set(ev_name) <= codes, f"{label}: events without a code attribute entry: {set(ev_name) - codes}")
+        check(("replay_disrupted" in codes) == ("replay.disruption=1" in extra),
+              f"{label}: replay_disrupted listed in the codes {sorted(codes)} (only where it can occur)")
+        if "replay.disruption=1" in extra:
+            check("replay_disrupted" in ev_name and "replay_injection_start" not in ev_name,
+                  f"{label}: a fully disrupted trace's events {sorted(set(ev_name))}")
 
         text = f.attrs["manifest"]
         check(isinstance(text, str), f"{label}: the manifest attribute is {type(text)}, not a string")
@@ -128,7 +136,8 @@ def main():
     traj = os.path.join(source, "validation", "trajectories", "winding_two_goals.csv")
     with tempfile.TemporaryDirectory(prefix="revreplay_h5_") as work:
         integrators = []
-        for label, extra in (("cvode", []), ("euler", ["--integrator", "euler"])):
+        for label, extra in (("cvode", []), ("euler", ["--integrator", "euler"]),
+                             ("disrupted", ["--set", "replay.disruption=1"])):
             csv_dir, integrator = compare(binary, traj, work, label, extra)
             integrators.append(integrator)
             if label == "cvode":  # the default is csv, and --format csv writes the same files

@@ -16,7 +16,7 @@
 #include "test_support.hpp"
 
 using namespace revreplay;
-using model::kPlace;
+using test::kPlace;  // the default network (tests/unit/test_support.hpp)
 using sim::Input;
 using sim::Protocol;
 
