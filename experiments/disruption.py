@@ -37,6 +37,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "python"))
 from revreplay import results  # noqa: E402  (pure Python: the reports' one definition of each number)
 from revreplay.results import Sweep, holm, last10, rank_biserial, wilcoxon  # noqa: E402
+from science import figure_md  # noqa: E402  (the reports' one way to show a figure)
 
 FIGS = os.path.join(ROOT, "docs", "figures")
 SWEEPS = (("disruption_best", "best case, fast engine (kinematic body, published 10 ms loop)"),
@@ -274,10 +275,6 @@ def plot(a, name, title):
     fig.savefig(os.path.join(FIGS, name + ".png"), dpi=130, bbox_inches="tight")
     plt.close(fig)
     return name
-
-
-def figure_md(name, caption):
-    return "\n![%s](figures/%s.png)\n\n*%s*\n" % (caption, name, caption)
 
 
 # ---------------------------------------------------------------------------------------------

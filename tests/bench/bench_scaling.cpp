@@ -23,6 +23,7 @@
 #include "io/csv.hpp"
 #include "model/network.hpp"
 #include "sim/trace.hpp"
+#include "bench_support.hpp"
 
 using namespace revreplay;
 
@@ -34,14 +35,8 @@ double thread_cpu() {
   return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
-struct NullSink final : sim::TraceSink {
-  void sample(const sim::TraceSample&) override {}
-  void event(double, const std::string&) override {}
-  void snapshot(std::size_t, double, const double*, const double*) override {}
-};
-
 const std::vector<sim::TrajectoryRow>& path() {
-  static const auto rows = io::read_trajectory(std::string(REVREPLAY_SOURCE_DIR) + "/validation/trajectories/straight_goal.csv");
+  static const auto rows = bench::trajectory("straight_goal");
   return rows;
 }
 
@@ -63,7 +58,7 @@ void run(benchmark::State& state, const Engine& eng, int grid, int actions) {
   const model::Params p = io::resolve("reference", ov).params;
   const model::Network net(p);
   const std::vector<double> W0 = sim::random_weights(net, 1);
-  NullSink sink;
+  bench::NullSink sink;
   sim::TraceSpec spec;
   spec.sample_dt = 1000.0;  // measure the integration, not the recording
   double es = 0, rs = 0, ec = 0, rc = 0, state_size = 0, whole = 0;

@@ -15,19 +15,14 @@
 #include "model/network.hpp"
 #include "sim/closed_loop.hpp"
 #include "sim/trace.hpp"
+#include "bench_support.hpp"
 
 using namespace revreplay;
 
 namespace {
 
-struct NullSink final : sim::TraceSink {
-  void sample(const sim::TraceSample&) override {}
-  void event(double, const std::string&) override {}
-  void snapshot(std::size_t, double, const double*, const double*) override {}
-};
-
 const std::vector<sim::TrajectoryRow>& winding() {
-  static const auto rows = io::read_trajectory(std::string(REVREPLAY_SOURCE_DIR) + "/validation/trajectories/winding_two_goals.csv");
+  static const auto rows = bench::trajectory("winding_two_goals");
   return rows;
 }
 
@@ -57,7 +52,7 @@ void run(benchmark::State& state, const std::vector<std::string>& overrides,
   const model::Params p = io::resolve("reference", overrides).params;
   const model::Network net(p);
   const std::vector<double> W0 = sim::random_weights(net, 1);
-  NullSink sink;
+  bench::NullSink sink;
   sim::TraceSpec spec;
   spec.sample_dt = 1000.0;  // measure the integration, not the recording
   double ew = 0, rw = 0, es = 0, rs = 0, ec = 0, rc = 0;

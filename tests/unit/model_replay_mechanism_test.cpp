@@ -86,31 +86,7 @@ std::vector<int> shuffled_cells(std::uint64_t seed, const replay::Path& path) {
   return cells_of(plan_of("shuffled", path, &draws));
 }
 
-std::string error_of(const std::vector<std::string>& overrides) {
-  try {
-    test::preset("reference", overrides);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(accepted)";
-}
-
-// Every field of every trial, and the final weights, to the bit.
-void expect_same_experiment(const sim::ExperimentResult& a, const sim::ExperimentResult& b) {
-  ASSERT_EQ(a.trials.size(), b.trials.size());
-  for (std::size_t k = 0; k < a.trials.size(); ++k) {
-    const sim::TrialRecord &x = a.trials[k], &y = b.trials[k];
-    EXPECT_EQ(x.time_to_goal, y.time_to_goal) << "trial " << x.trial;
-    EXPECT_EQ(x.timed_out, y.timed_out);
-    EXPECT_EQ(x.wall_hits, y.wall_hits);
-    EXPECT_EQ(x.random_walk_fraction, y.random_walk_fraction);
-    EXPECT_EQ(x.mean_action_magnitude, y.mean_action_magnitude);
-    EXPECT_EQ(x.replays, y.replays);
-    EXPECT_EQ(x.robot_time, y.robot_time);
-  }
-  EXPECT_EQ(a.W_final, b.W_final);
-  EXPECT_EQ(a.simulated_seconds, b.simulated_seconds);
-}
+std::string error_of(const std::vector<std::string>& overrides) { return test::reference_error(overrides); }
 
 sim::ExperimentResult experiment(const std::string& preset, std::vector<std::string> o, int index, int trials) {
   o.push_back("body.model=kinematic");
@@ -325,7 +301,7 @@ TEST(ReplayMechanism, NoneIsTheNonReplayModelToTheBit) {
       const sim::ExperimentResult a = experiment(preset, none, k, published ? 6 : 3);
       const sim::ExperimentResult b = experiment(preset, off, k, published ? 6 : 3);
       SCOPED_TRACE(preset + " " + o[0] + " experiment " + std::to_string(k));
-      expect_same_experiment(a, b);
+      test::expect_same_experiment(a, b);
       for (const auto& t : a.trials) EXPECT_EQ(t.replays, 0);
     }
   }
@@ -336,7 +312,7 @@ TEST(ReplayMechanism, ReverseIsTheDefaultToTheBit) {
     SCOPED_TRACE(integ);
     const sim::ExperimentResult a = experiment("reference", {integ, "replay.mechanism=reverse"}, 1, 4);
     const sim::ExperimentResult b = experiment("reference", {integ}, 1, 4);
-    expect_same_experiment(a, b);
+    test::expect_same_experiment(a, b);
   }
   // The published window: reward iterations 100-109 (docs/model.md §N3).
   const model::Params p = test::preset("reference", {"numerics.integrator=euler"});

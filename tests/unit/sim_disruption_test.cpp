@@ -30,14 +30,7 @@ const std::vector<std::vector<std::string>> kEngines = {
     {"numerics.integrator=euler", "numerics.euler_scheme=plain", "numerics.dt=0.001"},
     {"numerics.integrator=cvode"}};
 
-std::string error_of(const std::vector<std::string>& overrides) {
-  try {
-    test::preset("reference", overrides);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(accepted)";
-}
+std::string error_of(const std::vector<std::string>& overrides) { return test::reference_error(overrides); }
 
 // The visits of `n` reward onsets at probability p (trial k = visit k): which were disrupted.
 std::vector<bool> disrupted_visits(double p, int n, const std::string& trials = "all", std::uint64_t seed = 11) {
@@ -68,21 +61,6 @@ sim::ExperimentResult closed_loop(std::vector<std::string> o, int index, int tri
   spec.seed = 5;
   spec.trials = trials;
   return sim::run_experiment(test::preset("reference", o), spec, obs);
-}
-
-void expect_same_experiment(const sim::ExperimentResult& a, const sim::ExperimentResult& b) {
-  ASSERT_EQ(a.trials.size(), b.trials.size());
-  for (std::size_t k = 0; k < a.trials.size(); ++k) {
-    const sim::TrialRecord &x = a.trials[k], &y = b.trials[k];
-    EXPECT_EQ(x.time_to_goal, y.time_to_goal) << "trial " << x.trial;
-    EXPECT_EQ(x.timed_out, y.timed_out);
-    EXPECT_EQ(x.wall_hits, y.wall_hits);
-    EXPECT_EQ(x.random_walk_fraction, y.random_walk_fraction);
-    EXPECT_EQ(x.mean_action_magnitude, y.mean_action_magnitude);
-    EXPECT_EQ(x.robot_time, y.robot_time);
-  }
-  EXPECT_EQ(a.W_final, b.W_final);
-  EXPECT_EQ(a.simulated_seconds, b.simulated_seconds);
 }
 
 struct Log final : sim::ExperimentObserver {
@@ -133,7 +111,7 @@ TEST(Disruption, ZeroIsTheDefaultToTheBit) {
       zero.insert(zero.end(), {"replay.disruption=0", "replay.disruption_trials=2-3"});
       const sim::ExperimentResult a = closed_loop(engine, k, published ? 6 : 3);
       const sim::ExperimentResult b = closed_loop(zero, k, published ? 6 : 3);
-      expect_same_experiment(a, b);
+      test::expect_same_experiment(a, b);
       for (std::size_t t = 0; t < a.trials.size(); ++t) {
         EXPECT_EQ(a.trials[t].replays, b.trials[t].replays);
         EXPECT_EQ(b.trials[t].replays_disrupted, 0);

@@ -16,9 +16,11 @@
 #include <string>
 #include <vector>
 
+#include "common/errors.hpp"
 #include "io/config.hpp"
 #include "io/csv.hpp"
 #include "model/network.hpp"
+#include "sim/closed_loop.hpp"
 #include "sim/replay_analysis.hpp"
 #include "sim/trace.hpp"
 
@@ -37,6 +39,16 @@ inline std::string binary() { return REVREPLAY_BINARY; }
 
 inline model::Params preset(const std::string& name, const std::vector<std::string>& overrides = {}) {
   return io::resolve(name, overrides).params;
+}
+
+// The message with which the reference preset refuses `overrides`, or "(accepted)".
+inline std::string reference_error(const std::vector<std::string>& overrides) {
+  try {
+    preset("reference", overrides);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "(accepted)";
 }
 
 // Keeps every sample in memory (rates, and everything else for the last sample), for a network
@@ -171,6 +183,24 @@ inline void expect_refused(const std::string& args, int code, const std::string&
   EXPECT_EQ(run_cli(args, &err), code) << args << "\n" << err;
   EXPECT_NE(err.find(message), std::string::npos) << args << "\nexpected: " << message << "\ngot: " << err;
   EXPECT_EQ(tree(dir), before) << args << ": the directory changed";
+}
+
+// Two closed-loop experiments equal in every field of every trial (replays_disrupted aside), and
+// in the final weights, to the bit.
+inline void expect_same_experiment(const sim::ExperimentResult& a, const sim::ExperimentResult& b) {
+  ASSERT_EQ(a.trials.size(), b.trials.size());
+  for (std::size_t k = 0; k < a.trials.size(); ++k) {
+    const sim::TrialRecord &x = a.trials[k], &y = b.trials[k];
+    EXPECT_EQ(x.time_to_goal, y.time_to_goal) << "trial " << x.trial;
+    EXPECT_EQ(x.timed_out, y.timed_out);
+    EXPECT_EQ(x.wall_hits, y.wall_hits);
+    EXPECT_EQ(x.random_walk_fraction, y.random_walk_fraction);
+    EXPECT_EQ(x.mean_action_magnitude, y.mean_action_magnitude);
+    EXPECT_EQ(x.replays, y.replays);
+    EXPECT_EQ(x.robot_time, y.robot_time);
+  }
+  EXPECT_EQ(a.W_final, b.W_final);
+  EXPECT_EQ(a.simulated_seconds, b.simulated_seconds);
 }
 
 }  // namespace revreplay::test
