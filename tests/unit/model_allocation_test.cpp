@@ -13,26 +13,49 @@ namespace {
 std::atomic<long> g_news{0};
 }  // namespace
 
-void* operator new(std::size_t n) {
+// Every non-aligned form is replaced, as one malloc/free family: a form left to the library (or
+// to AddressSanitizer's interceptors, which tag operator new and malloc apart) would pair its
+// allocation with this file's free — e.g. SUNDIALS' vectors come from new(std::nothrow) and are
+// freed by plain delete. The aligned forms stay the library's, a family of their own.
+namespace {
+void* counted(std::size_t n) noexcept {
   g_news.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
+  return std::malloc(n ? n : 1);
+}
+}  // namespace
+void* operator new(std::size_t n) {
+  if (void* p = counted(n)) return p;
   throw std::bad_alloc();
 }
-// (The replacement pair is malloc/free by design; GCC cannot see that it is one pair.)
+void* operator new[](std::size_t n) {
+  if (void* p = counted(n)) return p;
+  throw std::bad_alloc();
+}
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return counted(n); }
+void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return counted(n); }
+// (The replacement family is malloc/free by design; GCC cannot see that it is one family.)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
 #pragma GCC diagnostic pop
 
 using namespace revreplay;
 
 TEST(Allocation, NoneInARightHandSideOrAPublishedStep) {
-  {  // the counter sees an allocation
+  {  // the counter sees an allocation, in every form
     const long c0 = g_news.load();
     int* q = new int(1);
-    EXPECT_EQ(g_news.load() - c0, 1);
+    int* r = new int[3];
+    int* t = new (std::nothrow) int(2);
+    EXPECT_EQ(g_news.load() - c0, 3);
     delete q;
+    delete[] r;
+    delete t;
   }
   for (auto [g, a] : {std::pair{10, 72}, std::pair{7, 20}, std::pair{12, 36}}) {
     SCOPED_TRACE("grid " + std::to_string(g) + ", actions " + std::to_string(a));
