@@ -50,12 +50,12 @@ TEST(Allocation, NoneInARightHandSideOrAPublishedStep) {
   {  // the counter sees an allocation, in every form
     const long c0 = g_news.load();
     int* q = new int(1);
-    int* r = new int[3];
-    int* t = new (std::nothrow) int(2);
+    void* r = ::operator new[](12);  // called, not new-expressions: the compiler may not elide them
+    void* t = ::operator new(4, std::nothrow);
     EXPECT_EQ(g_news.load() - c0, 3);
     delete q;
-    delete[] r;
-    delete t;
+    ::operator delete[](r);
+    ::operator delete(t, std::nothrow);
   }
   for (auto [g, a] : {std::pair{10, 72}, std::pair{7, 20}, std::pair{12, 36}}) {
     SCOPED_TRACE("grid " + std::to_string(g) + ", actions " + std::to_string(a));
