@@ -37,7 +37,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "python"))
 from revreplay import results  # noqa: E402  (pure Python: the reports' one definition of each number)
 from revreplay.results import Sweep, holm, last10, rank_biserial, wilcoxon  # noqa: E402
-from science import figure_md  # noqa: E402  (the reports' one way to show a figure)
+from science import figure_md, open_sweep  # noqa: E402  (the reports' one way to show a figure, to open a sweep)
 
 FIGS = os.path.join(ROOT, "docs", "figures")
 SWEEPS = (("disruption_best", "best case, fast engine (kinematic body, published 10 ms loop)"),
@@ -48,19 +48,8 @@ ALPHA = 0.05
 
 # ---------------------------------------------------------------------------------------------
 # Data
-def open_sweep(sweeps, name):
-    d = os.path.join(sweeps, name)
-    if not os.path.exists(os.path.join(d, "trials_all.csv")) or not os.path.exists(os.path.join(d, "manifest.json")):
-        return None
-    return Sweep(d)
-
-
 def cap(text):
     return text[:1].upper() + text[1:]
-
-
-def _true(v):
-    return v is True or str(v).lower() in ("true", "1", "on", "yes")
 
 
 def conditions(sw):
@@ -69,7 +58,7 @@ def conditions(sw):
     rep, none = [], None
     for c in sw.conditions:
         cfg = sw.config(c)
-        if _true(cfg.get("replay.enabled")) and cfg.get("replay.mechanism", "reverse") != "none":
+        if results.same(cfg.get("replay.enabled"), True) and cfg.get("replay.mechanism", "reverse") != "none":
             rep.append((float(cfg.get("replay.disruption", 0)), c))
         else:
             none = c
@@ -125,21 +114,13 @@ def benefit_fraction(xp, x0, xn):
 
 def benefit_ci(xp, x0, xn, seed=14, n=9999):
     """Paired percentile bootstrap 95 % interval of benefit_fraction (experiments resampled)."""
-    from scipy import stats
-
-    res = stats.bootstrap((np.asarray(xp, float), np.asarray(x0, float), np.asarray(xn, float)), benefit_fraction,
-                          paired=True, vectorized=False, n_resamples=n, method="percentile",
-                          random_state=np.random.default_rng(seed))
-    return float(res.confidence_interval.low), float(res.confidence_interval.high)
+    return results.resample_ci((np.asarray(xp, float), np.asarray(x0, float), np.asarray(xn, float)), benefit_fraction,
+                               seed=seed, n=n)
 
 
 def mean_ci(x, seed=14, n=9999):
     """Percentile bootstrap 95 % interval of the mean of x."""
-    from scipy import stats
-
-    res = stats.bootstrap((np.asarray(x, float),), np.mean, vectorized=False, n_resamples=n, method="percentile",
-                          random_state=np.random.default_rng(seed))
-    return float(res.confidence_interval.low), float(res.confidence_interval.high)
+    return results.resample_ci((np.asarray(x, float),), np.mean, paired=False, seed=seed, n=n)
 
 
 def analyse(sw, n_boot=9999):

@@ -29,17 +29,11 @@ import numpy as np  # noqa: E402
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "python"))
 from revreplay import results  # noqa: E402
+from science import open_sweep  # noqa: E402  (the reports' one way to open a sweep)
 
 FIGS = os.path.join(ROOT, "docs", "figures")
 SWEEPS = ("radius_1", "radius_1_5", "radius_2", "radius_3")
 TAUS = (("0.04", "1"), ("0.2", "0.1"), ("1", "0.01"))
-
-
-def _open(sweeps, name):
-    d = os.path.join(sweeps, name)
-    if not os.path.exists(os.path.join(d, "trials_all.csv")) or not os.path.exists(os.path.join(d, "manifest.json")):
-        return None
-    return results.Sweep(d)
 
 
 def _ratio_ci(la, lb):
@@ -51,7 +45,7 @@ def cells(sweeps):
     plus the ratio's interval, rank-biserial, log ratios and the sweep's wall time."""
     out = []
     for name in SWEEPS:
-        sw = _open(sweeps, name)
+        sw = open_sweep(sweeps, name)
         if sw is None:
             continue
         for tau, eta in TAUS:

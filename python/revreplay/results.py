@@ -402,13 +402,19 @@ def rank_biserial(a, b) -> float:
     return float((r[d > 0].sum() - r[d < 0].sum()) / r.sum())
 
 
-def bootstrap_ci(a, b, stat, seed=14, n=9999):
-    """Paired percentile bootstrap 95 % interval of stat(a, b)."""
+def resample_ci(samples, stat, paired=True, seed=14, n=9999):
+    """Percentile bootstrap 95 % interval of stat(*samples) (paired: the samples' experiments
+    resampled together)."""
     from scipy import stats
 
-    res = stats.bootstrap((a, b), stat, paired=True, vectorized=False, n_resamples=n, method="percentile",
+    res = stats.bootstrap(tuple(samples), stat, paired=paired, vectorized=False, n_resamples=n, method="percentile",
                           random_state=np.random.default_rng(seed))
     return float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+def bootstrap_ci(a, b, stat, seed=14, n=9999):
+    """Paired percentile bootstrap 95 % interval of stat(a, b)."""
+    return resample_ci((a, b), stat, seed=seed, n=n)
 
 
 def last10_test(ta, tb):

@@ -213,8 +213,8 @@ std::vector<std::string> snapshot_times(const po::variables_map& vm, const std::
   return tokens;
 }
 
-// What the recordings will take: one row of 6 N + 2 A + 1 numbers per sample (745 by default, (~21 bytes each as text, at
-// most 8 in HDF5 before compression)); refused above --max-output-gb.
+// What the recordings will take: one row of 6 N + 2 A + 1 numbers per sample (745 by default),
+// ~21 bytes each as text, at most 8 in HDF5 before compression; refused above --max-output-gb.
 void check_output_size(const po::variables_map& vm, const model::Params& p, const std::vector<sim::TrajectoryRow>& rows,
                        double sample_dt, bool hdf5) {
   const double span = rows.back().t - rows.front().t;

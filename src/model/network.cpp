@@ -241,15 +241,15 @@ RR_INLINE void replay_body(int na, bool clip, double c1, double off, const doubl
 
 // de = -e/tau_e over the slots, then g x_j into the columns of the active slotted cells.
 template <int KA>
-RR_INLINE void eligibility_body(int na, const double* e, double* de, int n_slots, double inv_tau_e, const double* x,
-                                const int* active, int n_active, const int* slot, const double* g) {
+RR_INLINE void eligibility_body(int na, const double* e, double* de, const ColumnMap& cols, double inv_tau_e,
+                                const double* x, const int* active, int n_active, const double* g) {
   const int A = count<KA>(na);
-  const std::size_t n = std::size_t(n_slots) * A;
+  const std::size_t n = std::size_t(cols.n) * A;
 #pragma omp simd
   for (std::size_t k = 0; k < n; ++k) de[k] = -e[k] * inv_tau_e;
   for (int a = 0; a < n_active; ++a) {
     const int j = active[a];
-    const int sl = slot ? slot[j] : j;
+    const int sl = cols.slot_of(j);
     if (sl < 0) continue;  // not represented (see rhs)
     const double xj = x[j];
     double* dej = de + std::size_t(sl) * A;
@@ -557,11 +557,11 @@ void Network::action_factor(const double* s, const Drive& dr, Workspace& ws, con
 void Network::eligibility_rhs(const double* s, double* out, Workspace& ws, const ColumnMap& cols) const {
   const double inv_tau_e = 1.0 / p_.tau_e;
   if (na_ == kA72)
-    eligibility_body<kA72>(na_, s + cols.e, out + cols.e, cols.n, inv_tau_e, ws.x.data(), ws.active.data(), ws.n_active,
-                           cols.slot, ws.g.data());
+    eligibility_body<kA72>(na_, s + cols.e, out + cols.e, cols, inv_tau_e, ws.x.data(), ws.active.data(), ws.n_active,
+                           ws.g.data());
   else
-    eligibility_body<0>(na_, s + cols.e, out + cols.e, cols.n, inv_tau_e, ws.x.data(), ws.active.data(), ws.n_active,
-                        cols.slot, ws.g.data());
+    eligibility_body<0>(na_, s + cols.e, out + cols.e, cols, inv_tau_e, ws.x.data(), ws.active.data(), ws.n_active,
+                        ws.g.data());
 }
 
 // dW/dt = eta/sigma^2 R e, projected onto {w >= 0, |w_:j| fixed} (l2_clip), which is the dt -> 0

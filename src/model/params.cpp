@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numbers>
 #include <sstream>
+#include <utility>
 
 #include "body/registry.hpp"
 #include "common/errors.hpp"
@@ -52,14 +53,22 @@ ParamSpec choice(E Params::*m, std::string key, E def, std::vector<std::string> 
           [m](const Params& p) { return double(int(p.*m)); }};
 }
 
+// Kind::trials' number: first * kTrialCode + last (last = 0: no upper end), and back.
+double trial_code(long first, long last) { return double(first) * kTrialCode + double(last); }
+std::pair<long, long> trial_range(double v) {
+  const long first = long(std::floor(v / kTrialCode));
+  return {first, long(v - double(first) * kTrialCode)};
+}
+
 // A range of trials behind one key (Kind::trials): the two ends of Params, coded in one number.
 ParamSpec trials(int Params::*first, int Params::*last, std::string key, std::string doc) {
-  return {std::move(key), Kind::trials, "", kTrialCode, 0, 0, false, {}, std::move(doc),
+  return {std::move(key), Kind::trials, "", trial_code(1, 0), 0, 0, false, {}, std::move(doc),
           [first, last](Params& p, double v) {
-            p.*first = int(std::floor(v / kTrialCode));
-            p.*last = int(v - double(p.*first) * kTrialCode);
+            const auto [a, b] = trial_range(v);
+            p.*first = int(a);
+            p.*last = int(b);
           },
-          [first, last](const Params& p) { return double(p.*first) * kTrialCode + double(p.*last); }};
+          [first, last](const Params& p) { return trial_code(p.*first, p.*last); }};
 }
 
 std::vector<ParamSpec> build_table() {
@@ -207,7 +216,7 @@ std::string num(double v) {
 // Kind::trials' text: "all", "N", "N-M", "N-", "-M" (white space around the dash allowed).
 double parse_trials(const std::string& text, const std::string& prefix) {
   const std::string allowed = "; write all, N, N-M, N- or -M (trials 1.." + std::to_string(kMaxTrial) + ", inclusive)";
-  if (text == "all") return 1.0 * kTrialCode;
+  if (text == "all") return trial_code(1, 0);
   auto number = [&](std::string t, long& out) {  // empty: false; else a whole number or throw
     while (!t.empty() && (t.back() == ' ' || t.back() == '\t')) t.pop_back();
     std::size_t b = 0;
@@ -234,7 +243,7 @@ double parse_trials(const std::string& text, const std::string& prefix) {
     if (has_last && last < first)
       throw InputError(prefix + " (its last trial is before its first)" + allowed);
   }
-  return double(first) * kTrialCode + double(last);
+  return trial_code(first, last);
 }
 
 }  // namespace
@@ -265,7 +274,7 @@ std::string format_value(const ParamSpec& spec, const Params& p) {
     case Kind::integer:
       return std::to_string(int(v));
     case Kind::trials: {
-      const long first = long(std::floor(v / kTrialCode)), last = long(v - double(first) * kTrialCode);
+      const auto [first, last] = trial_range(v);
       if (first == 1 && last == 0) return "all";
       if (first == last) return std::to_string(first);
       return std::to_string(first) + "-" + (last == 0 ? "" : std::to_string(last));
@@ -333,9 +342,9 @@ double effective_field_width(const Params& p) { return p.field_width * geometry_
 
 void validate(const Params& p) {
   auto fail = [](const std::string& m) { throw InputError("inconsistent parameters: " + m); };
-  if (long(p.grid_n) * p.grid_n * p.action_count > kMaxSynapses)
+  if (const long syn = long(p.grid_n) * p.grid_n * p.action_count; syn > kMaxSynapses)
     fail("place.grid_n = " + std::to_string(p.grid_n) + " and action.count = " + std::to_string(p.action_count) +
-         " give " + std::to_string(long(p.grid_n) * p.grid_n * p.action_count) +
+         " give " + std::to_string(syn) +
          " synapses (place.grid_n^2 x action.count), more than the " + std::to_string(kMaxSynapses) +
          " supported (the CVODE state holds two values per synapse)");
   if (p.psi_max < p.psi_ss) fail("psi.max (" + num(p.psi_max) + ") must be >= psi.ss (" + num(p.psi_ss) + ")");
