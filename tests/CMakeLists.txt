@@ -32,6 +32,9 @@ add_test(NAME Python.ScienceStatistics COMMAND /usr/bin/python3 ${CMAKE_CURRENT_
 # experiments/radius.py (larger arenas, issue 24): the trend test on known data, the section from real sweeps.
 add_test(NAME Python.RadiusSection COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/radius_test.py
          $<TARGET_FILE:revreplay> ${PROJECT_SOURCE_DIR})
+# scripts/numpy_ratio.py (issue 25's ratio to the numpy port): both run, the ratio, hostile files refused.
+add_test(NAME Python.NumpyRatio COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/numpy_ratio_test.py
+         $<TARGET_FILE:revreplay> ${PROJECT_SOURCE_DIR})
 # experiments/disruption.py (the replay-disruption section): its statistics and a tiny real sweep.
 add_test(NAME Python.DisruptionSection COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/disruption_test.py
          $<TARGET_FILE:revreplay> ${PROJECT_SOURCE_DIR})
