@@ -16,12 +16,7 @@ binary, src = sys.argv[1], sys.argv[2]
 sys.path.insert(0, os.path.join(src, "experiments"))
 import disruption as d  # noqa: E402
 
-fails = []
-
-
-def check(cond, what):
-    if not cond:
-        fails.append(what)
+from checklist import check, finish  # noqa: E402  (tests/python: the script's own folder)
 
 
 # The benefit fraction: p = 0's mean is 1, the non-replay mean 0, halfway 0.5.
@@ -62,7 +57,4 @@ with tempfile.TemporaryDirectory() as tmp:
     check("`disruption_tau02` was not run" in text, "missing sweeps named")
     check(os.path.exists(os.path.join(d.FIGS, "disruption_best.png")), "figure")
 
-if fails:
-    print("FAILED:\n  " + "\n  ".join(fails))
-    sys.exit(1)
-print("disruption: all checks passed")
+finish("disruption")

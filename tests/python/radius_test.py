@@ -17,12 +17,7 @@ binary, src = sys.argv[1], sys.argv[2]
 sys.path.insert(0, os.path.join(src, "experiments"))
 import radius as rd  # noqa: E402
 
-fails = []
-
-
-def check(cond, what):
-    if not cond:
-        fails.append(what)
+from checklist import check, finish  # noqa: E402  (tests/python: the script's own folder)
 
 
 def cell(r, tau, logs):
@@ -75,7 +70,4 @@ with tempfile.TemporaryDirectory() as d:
     check(os.path.exists(os.path.join(rd.FIGS, "radius_ratio.png")), "figure")
     check(rd.section(os.path.join(d, "nothing")) == "", "no sweeps: no section")
 
-if fails:
-    print("FAILED:\n  " + "\n  ".join(fails))
-    sys.exit(1)
-print("radius: all checks passed")
+finish("radius")

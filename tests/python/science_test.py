@@ -16,12 +16,7 @@ binary, src = sys.argv[1], sys.argv[2]
 sys.path.insert(0, os.path.join(src, "experiments"))
 import science as s  # noqa: E402
 
-fails = []
-
-
-def check(cond, what):
-    if not cond:
-        fails.append(what)
+from checklist import check, finish  # noqa: E402  (tests/python: the script's own folder)
 
 
 # Holm and BH against values worked by hand.
@@ -65,7 +60,4 @@ with tempfile.TemporaryDirectory() as d:
     check(any("none (the preset)" in ln for ln in lines), "ablation table")
     check(os.path.exists(os.path.join(s.FIGS, "ablation_switches.png")), "ablation figure")
 
-if fails:
-    print("FAILED:\n  " + "\n  ".join(fails))
-    sys.exit(1)
-print("science: all checks passed")
+finish("science")
