@@ -37,9 +37,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "python"))
 from revreplay import results  # noqa: E402  (pure Python: the reports' one definition of each number)
 from revreplay.results import Sweep, holm, last10, rank_biserial, wilcoxon  # noqa: E402
-from science import figure_md, open_sweep  # noqa: E402  (the reports' one way to show a figure, to open a sweep)
+from science import figure_md, open_sweep, save  # noqa: E402  (the reports' one way to show and save a figure, to open a sweep)
 
-FIGS = os.path.join(ROOT, "docs", "figures")
 SWEEPS = (("disruption_best", "best case, fast engine (kinematic body, published 10 ms loop)"),
           ("disruption_tau02", "second learning case, fast engine (kinematic body, published 10 ms loop)"),
           ("disruption_best_default", "best case, default engine (ODE body, continuous model, CVODE)"))
@@ -252,16 +251,13 @@ def plot(a, name, title):
     ax2.set_title("against p (dashed, band: no replay)")
     ax2.legend(fontsize=8)
     fig.suptitle(title)
-    os.makedirs(FIGS, exist_ok=True)
-    fig.savefig(os.path.join(FIGS, name + ".png"), dpi=130, bbox_inches="tight")
-    plt.close(fig)
-    return name
+    return save(fig, name)
 
 
 # ---------------------------------------------------------------------------------------------
 # The section
 def section(sweeps_dir, n_boot=9999):
-    """The markdown of the section (between its marker comments); figures into FIGS."""
+    """The markdown of the section (between its marker comments); figures into science.FIGS."""
     w = []
     w.append("<!-- disruption:begin -->")
     w.append("## Replay disruption (new; beyond the paper)\n")

@@ -29,9 +29,8 @@ import numpy as np  # noqa: E402
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "python"))
 from revreplay import results  # noqa: E402
-from science import open_sweep  # noqa: E402  (the reports' one way to open a sweep)
+from science import open_sweep, save  # noqa: E402  (the reports' one way to open a sweep, to save a figure)
 
-FIGS = os.path.join(ROOT, "docs", "figures")
 SWEEPS = ("radius_1", "radius_1_5", "radius_2", "radius_3")
 TAUS = (("0.04", "1"), ("0.2", "0.1"), ("1", "0.01"))
 
@@ -87,7 +86,6 @@ def trends(rows):
 
 
 def figure(rows):
-    os.makedirs(FIGS, exist_ok=True)
     fig, ax = plt.subplots(1, 2, figsize=(10, 3.8))
     for tau, _ in TAUS:
         rs = sorted((c for c in rows if c["tau"] == tau), key=lambda c: c["radius"])
@@ -109,8 +107,7 @@ def figure(rows):
     ax[1].set_ylabel("last-10 mean time to goal (s)")
     ax[1].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(os.path.join(FIGS, "radius_ratio.png"), dpi=130, bbox_inches="tight")
-    plt.close(fig)
+    save(fig, "radius_ratio")
 
 
 def verdict(rows, tr):

@@ -15,6 +15,7 @@ import numpy as np
 binary, src = sys.argv[1], sys.argv[2]
 sys.path.insert(0, os.path.join(src, "experiments"))
 import disruption as d  # noqa: E402
+import science  # noqa: E402  (its save() writes the figures: redirected below)
 
 from checklist import check, finish  # noqa: E402  (tests/python: the script's own folder)
 
@@ -36,7 +37,7 @@ tau, pt = d.kendall([0, 0.25, 0.5, 0.75, 1], np.column_stack(xs))
 check(tau > 0.3 and pt < 1e-6, "kendall %g %g" % (tau, pt))
 
 with tempfile.TemporaryDirectory() as tmp:
-    d.FIGS = os.path.join(tmp, "figures")  # never into the source tree's docs/figures
+    science.FIGS = os.path.join(tmp, "figures")  # never into the source tree's docs/figures
     ini = open(os.path.join(src, "experiments", "disruption_best.ini")).read()
     ini = re.sub(r"(?m)^experiments = .*$", "experiments = 6", ini)
     ini = re.sub(r"(?m)^trials = .*$", "trials = 4", ini)
@@ -55,6 +56,6 @@ with tempfile.TemporaryDirectory() as tmp:
     check(text.startswith("<!-- disruption:begin -->") and text.rstrip().endswith("<!-- disruption:end -->"), "markers")
     check("## Replay disruption (new; beyond the paper)" in text, "heading")
     check("`disruption_tau02` was not run" in text, "missing sweeps named")
-    check(os.path.exists(os.path.join(d.FIGS, "disruption_best.png")), "figure")
+    check(os.path.exists(os.path.join(science.FIGS, "disruption_best.png")), "figure")
 
 finish("disruption")

@@ -16,6 +16,7 @@ import numpy as np
 binary, src = sys.argv[1], sys.argv[2]
 sys.path.insert(0, os.path.join(src, "experiments"))
 import radius as rd  # noqa: E402
+import science  # noqa: E402  (its save() writes the figures: redirected below)
 
 from checklist import check, finish  # noqa: E402  (tests/python: the script's own folder)
 
@@ -44,7 +45,7 @@ check("levelling off" not in v.split("τe = 1 s")[0] and "levelling off" in v.sp
 
 # Real sweeps, read back.
 with tempfile.TemporaryDirectory() as d:
-    rd.FIGS = os.path.join(d, "figures")  # never into the source tree's docs/figures
+    science.FIGS = os.path.join(d, "figures")  # never into the source tree's docs/figures
     for name, r, n in (("radius_1", 1.0, 10), ("radius_1_5", 1.5, 15)):
         ini = os.path.join(d, name + ".ini")
         conds = "".join("[condition.%s_%s]\nreplay.enabled = %s\nlearn.tau_e = %s\nlearn.eta = %s\n"
@@ -67,7 +68,7 @@ with tempfile.TemporaryDirectory() as d:
     md = rd.section(os.path.join(d, "sweeps"))
     check("| 1.5 | 15 × 15 | 0.04 | 1 |" in md, "table row")
     check("Kendall" in md and "**Verdict.**" in md, "trend and verdict")
-    check(os.path.exists(os.path.join(rd.FIGS, "radius_ratio.png")), "figure")
+    check(os.path.exists(os.path.join(science.FIGS, "radius_ratio.png")), "figure")
     check(rd.section(os.path.join(d, "nothing")) == "", "no sweeps: no section")
 
 finish("radius")
