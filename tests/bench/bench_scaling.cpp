@@ -55,24 +55,20 @@ void run(benchmark::State& state, const Engine& eng, int grid, int actions) {
   ov.push_back("place.grid_n=" + std::to_string(grid));
   ov.push_back("action.count=" + std::to_string(actions));
   ov.push_back("arena.radius=" + std::to_string(grid / 10.0));  // constant field density
-  const model::Params p = io::resolve("reference", ov).params;
-  const model::Network net(p);
-  const std::vector<double> W0 = sim::random_weights(net, 1);
-  bench::NullSink sink;
-  sim::TraceSpec spec;
-  spec.sample_dt = 1000.0;  // measure the integration, not the recording
+  bench::TraceBench b(ov);
+  const model::Network& net = b.net;
   double es = 0, rs = 0, ec = 0, rc = 0, state_size = 0, whole = 0;
   long steps = 0;
   for (auto _ : state) {
     const double c0 = thread_cpu();
-    const sim::TraceResult r = sim::run_trace(net, path(), W0.data(), spec, sink);
+    const sim::TraceResult r = b.run(path());
     whole += thread_cpu() - c0;
     es += r.explore_seconds;
     rs += r.reward_seconds;
     ec += r.explore_cpu;
     rc += r.reward_cpu;
     steps += r.stats.steps;
-    state_size = r.stats.seconds > 0 ? r.stats.state_seconds / r.stats.seconds : double(net.size());
+    state_size = b.mean_state(r);
     benchmark::DoNotOptimize(r.W_final.data());
   }
   state.counters["N"] = net.n_place();

@@ -49,17 +49,12 @@ const std::vector<sim::TrajectoryRow>& long_path() {
 
 void run(benchmark::State& state, const std::vector<std::string>& overrides,
          const std::vector<sim::TrajectoryRow>& (*path)() = winding) {
-  const model::Params p = io::resolve("reference", overrides).params;
-  const model::Network net(p);
-  const std::vector<double> W0 = sim::random_weights(net, 1);
-  bench::NullSink sink;
-  sim::TraceSpec spec;
-  spec.sample_dt = 1000.0;  // measure the integration, not the recording
+  bench::TraceBench b(overrides);
   double ew = 0, rw = 0, es = 0, rs = 0, ec = 0, rc = 0;
   long steps = 0, restarts = 0, rsteps = 0, rresets = 0, visits = 0;
   double state_size = 0;
   for (auto _ : state) {
-    const sim::TraceResult r = sim::run_trace(net, path(), W0.data(), spec, sink);
+    const sim::TraceResult r = b.run(path());
     ew += r.explore_wall;
     rw += r.reward_wall;
     es += r.explore_seconds;
@@ -71,7 +66,7 @@ void run(benchmark::State& state, const std::vector<std::string>& overrides,
     for (std::size_t k = 1; k < path().size(); ++k) visits += path()[k].reward > 0 && path()[k - 1].reward <= 0;
     steps += r.stats.steps;
     restarts += r.stats.resets;
-    state_size = r.stats.seconds > 0 ? r.stats.state_seconds / r.stats.seconds : double(net.size());
+    state_size = b.mean_state(r);
     benchmark::DoNotOptimize(r.W_final.data());
   }
   state.counters["x_realtime"] = (es + rs) / (ew + rw);
