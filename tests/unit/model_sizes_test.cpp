@@ -43,15 +43,6 @@ std::vector<sim::TrajectoryRow> visit_path() {
   return rows;
 }
 
-double rel(const std::vector<double>& a, const std::vector<double>& r) {
-  double num = 0, den = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    num += (a[i] - r[i]) * (a[i] - r[i]);
-    den += r[i] * r[i];
-  }
-  return std::sqrt(num / den);
-}
-
 const std::vector<std::vector<std::string>> kEngines = {
     {"numerics.integrator=euler"},                                  // the published 10 ms loop
     {"numerics.integrator=euler", "numerics.euler_scheme=plain"},   // plain Euler, full state
@@ -184,7 +175,7 @@ TEST(Sizes, EveryEngineTracesAtOtherSizes) {
       EXPECT_GE(sink.first("reward_on"), 1.99);
       EXPECT_GE(sink.first("reset"), 3.99);
       // The goal visit learnt something, and every column stays on the unit sphere.
-      EXPECT_GT(rel(res.W_final, W0), 1e-6);
+      EXPECT_GT(test::rel_l2(res.W_final, W0), 1e-6);
       for (int j = 0; j < g * g; ++j) {
         double n2 = 0;
         for (int i = 0; i < a; ++i) {
@@ -262,8 +253,8 @@ TEST(Sizes, FullStateEulerConvergesToCvodeAtANonDefaultSize) {
   for (int r = 0; r < 2; ++r) {
     const sim::TraceResult eu = run({"numerics.integrator=euler", "numerics.euler_scheme=plain",
                                      r == 0 ? "numerics.dt=2e-4" : "numerics.dt=1e-4"});
-    err_dw[r] = rel(eu.W_final, cv.W_final);
-    err_e[r] = rel(eu.e_final, cv.e_final);
+    err_dw[r] = test::rel_l2(eu.W_final, cv.W_final);
+    err_e[r] = test::rel_l2(eu.e_final, cv.e_final);
   }
   EXPECT_LT(err_dw[1], 5e-3);
   EXPECT_LT(err_e[1], 5e-3);

@@ -64,15 +64,6 @@ Final run(const std::vector<std::string>& overrides, const std::vector<sim::Traj
   return f;
 }
 
-double rel(const std::vector<double>& a, const std::vector<double>& b) {
-  double num = 0, den = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    num += (a[i] - b[i]) * (a[i] - b[i]);
-    den += b[i] * b[i];
-  }
-  return std::sqrt(num / den);
-}
-
 }  // namespace
 
 TEST(PoseJumps, PathIsCutAtTheJump) {
@@ -125,8 +116,8 @@ TEST(ActiveSet, FullStateEulerConvergesToTheActiveSetThroughWallGoalAndJump) {
       dcv[n] = cv.W[n] - W0[n];
       deu[n] = eu.W[n] - W0[n];
     }
-    err_dw[r] = rel(deu, dcv);  // the learning of the wall and the goal visit
-    err_e[r] = rel(eu.e, cv.e);  // the eligibility after the jump
+    err_dw[r] = test::rel_l2(deu, dcv);  // the learning of the wall and the goal visit
+    err_e[r] = test::rel_l2(eu.e, cv.e);  // the eligibility after the jump
     double m = 0;
     for (std::size_t k = 0; k < std::min(cv.sink.rates.x.size(), eu.sink.rates.x.size()); ++k)
       for (int j = 0; j < kPlace; ++j) m = std::max(m, std::fabs(cv.sink.rates.x[k][std::size_t(j)] - eu.sink.rates.x[k][std::size_t(j)]));

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -39,6 +40,16 @@ inline std::string binary() { return REVREPLAY_BINARY; }
 
 inline model::Params preset(const std::string& name, const std::vector<std::string>& overrides = {}) {
   return io::resolve(name, overrides).params;
+}
+
+// Relative l2 distance |a - ref| / |ref| (a and ref of the same length).
+inline double rel_l2(const std::vector<double>& a, const std::vector<double>& ref) {
+  double num = 0, den = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    num += (a[i] - ref[i]) * (a[i] - ref[i]);
+    den += ref[i] * ref[i];
+  }
+  return std::sqrt(num / den);
 }
 
 // The message with which the reference preset refuses `overrides`, or "(accepted)".
